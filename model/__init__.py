@@ -1,0 +1,11 @@
+"""Symbolic model of a planetary gearbox with its planet bearings (sympy)."""
+
+from .assembly import Derived, System, TableInfo
+from .component import Component, Connection, Load, ModelError, Output
+from .faults import FAULT_KINDS
+from .frame import CarrierFrame
+from .planetary import ModelOptions, build, equal_spacing, expected_dof
+
+__all__ = ["CarrierFrame", "Component", "Connection", "Derived", "FAULT_KINDS", "Load",
+           "ModelError", "ModelOptions", "Output", "System", "TableInfo", "build",
+           "equal_spacing", "expected_dof"]
