@@ -202,9 +202,9 @@ class System:
     # derivation ------------------------------------------------------------------------
     def _replacements(self):
         coords = self.coordinates()
-        q = [sp.Symbol(f"q_{c.name}", real=True) for c in coords]
-        u = [sp.Symbol(f"u_{c.name}", real=True) for c in coords]
-        a = [sp.Symbol(f"a_{c.name}", real=True) for c in coords]
+        q = [sp.Symbol(f"q_{c.name}") for c in coords]
+        u = [sp.Symbol(f"u_{c.name}") for c in coords]
+        a = [sp.Symbol(f"a_{c.name}") for c in coords]
         rep2, rep1, rep0 = {}, {}, {}
         for c, qs, us, as_ in zip(coords, q, u, a):
             rep2[c.symbol.diff(t, 2)] = as_

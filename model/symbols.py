@@ -71,12 +71,12 @@ class ParamInfo:
 
 def param(name: str) -> sp.Symbol:
     """Create a real parameter symbol with a validated name."""
-    return sp.Symbol(check_identifier(name, "parameter name"), real=True)
+    return sp.Symbol(check_identifier(name, "parameter name"))
 
 
 def coordinate(name: str):
     """Create a generalised coordinate as a function of time."""
-    return dynamicsymbols(check_identifier(name, "coordinate name"), real=True)
+    return dynamicsymbols(check_identifier(name, "coordinate name"))
 
 
 # --------------------------------------------------------------------------------------

@@ -1,0 +1,227 @@
+"""Build (derive, generate, compile, cache) model variants; the ``codegen/build.py`` script.
+
+Usage::
+
+    python codegen/build.py                 # the project's standard variants + docs
+    python codegen/build.py --planets 4 --balls 9 --support ball --fault outer_spall:1
+    python codegen/build.py --docs-only     # only the derived-equation pages in docs/
+
+A variant is keyed by a content hash (:mod:`epicycle.codegen.cache`); an unchanged
+variant is loaded from ``generated/`` without any derivation.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import os
+import shutil
+import sys
+import sysconfig
+import time
+from pathlib import Path
+
+import numpy as np
+
+from epicycle.codegen.cache import StaleModuleError, file_hashes, generated_dir, variant_hash
+from epicycle.model.faults import FAULT_KINDS
+from epicycle.model.planetary import ModelOptions
+
+ALL_FAULTS = tuple((k, 1) for k in FAULT_KINDS)
+
+STANDARD_VARIANTS = {
+    "healthy": ModelOptions(),
+    "all-faults": ModelOptions(faults=ALL_FAULTS),
+}
+"""The variants the project's main job uses: the default 3-planet, 8-ball model, healthy
+and with every fault kind on planet 1 (fault amplitudes are runtime parameters)."""
+
+
+class CompiledModel:
+    """A loaded variant: compiled functions plus the metadata to pack parameters.
+
+    Attributes
+    ----------
+    module : module
+        The extension (``rhs``, ``jac``, ``jac_sparse``, ``jac_values``, ``outputs``,
+        ``outputs_many``).
+    meta : dict
+        Contents of ``meta.json`` (states, parameters, tables, outputs, pattern).
+    folder : Path
+    """
+
+    def __init__(self, module, meta, folder, timings=None):
+        self.module = module
+        self.meta = meta
+        self.folder = Path(folder)
+        self.timings = timings or {}
+        self.rhs = module.rhs
+        self.jac = module.jac
+        self.jac_sparse = module.jac_sparse
+        self.jac_values = module.jac_values
+        self.outputs = module.outputs
+        self.outputs_many = module.outputs_many
+        self.states = meta["states"]
+        self.param_names = [p["name"] for p in meta["parameters"]]
+        self.output_names = [o["name"] for o in meta["outputs"]]
+        self.n_states = len(self.states)
+
+    @property
+    def options(self) -> ModelOptions:
+        o = dict(self.meta["options"])
+        o["faults"] = tuple(tuple(f) for f in o["faults"])
+        return ModelOptions(**o)
+
+    def pack(self, values: dict, tables=()) -> np.ndarray:
+        """Runtime parameter vector ``p`` from named SI values and the tables."""
+        missing = [n for n in self.param_names if n not in values]
+        if missing:
+            raise ValueError(f"{self.meta['module']}: no value for parameter(s) {missing[:5]}"
+                             + (" ..." if len(missing) > 5 else ""))
+        p = np.empty(self.meta["n_params"])
+        for i, n in enumerate(self.param_names):
+            v = float(values[n])
+            if not np.isfinite(v):
+                raise ValueError(f"parameter {n} = {values[n]!r} is not finite")
+            p[i] = v
+        if len(tables) != len(self.meta["tables"]):
+            raise ValueError(f"{self.meta['module']}: {len(tables)} tables given, needs "
+                             f"{[t['name'] for t in self.meta['tables']]}")
+        for info, tab in zip(self.meta["tables"], tables):
+            arr = np.asarray(tab, dtype=float)
+            if arr.shape != (info["size"],):
+                raise ValueError(f"table {info['name']}: shape {arr.shape} must be "
+                                 f"({info['size']},)")
+            p[info["offset"]:info["offset"] + info["size"]] = arr
+        return p
+
+    def state_index(self, name: str) -> int:
+        return self.states.index(name)
+
+    def output_index(self, name: str) -> int:
+        return self.output_names.index(name)
+
+
+def _load(folder: Path, module: str):
+    path = folder / f"{module}{sysconfig.get_config_var('EXT_SUFFIX')}"
+    if module in sys.modules:
+        return sys.modules[module]
+    spec = importlib.util.spec_from_file_location(module, path)
+    if spec is None:
+        raise ImportError(f"cannot load {path}")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    sys.modules[module] = mod
+    return mod
+
+
+def variant_name(options: ModelOptions, use_cse: bool = True, hashes=None) -> tuple[str, str]:
+    h = variant_hash(options.as_dict(), hashes, cse=use_cse)
+    return f"ep_{options.tag}{'' if use_cse else '_nocse'}_{h[:10]}", h
+
+
+def get_variant(options: ModelOptions | None = None, *, rebuild: bool = True, use_cse=True,
+                verbose: bool = False) -> CompiledModel:
+    """Load the compiled variant for ``options``, building it when needed.
+
+    Parameters
+    ----------
+    rebuild : bool
+        If False and the variant is missing or stale, raise :class:`StaleModuleError`
+        instead of building.
+    """
+    from epicycle.model import build as build_model
+
+    from .compile import compile_variant
+    from .generate import generate, write
+
+    options = options or ModelOptions()
+    options.check()
+    hashes = file_hashes()
+    module, h = variant_name(options, use_cse, hashes)
+    root = generated_dir()
+    folder = root / module
+    so = folder / f"{module}{sysconfig.get_config_var('EXT_SUFFIX')}"
+    if so.exists() and (folder / "meta.json").exists():
+        meta = json.loads((folder / "meta.json").read_text())
+        return CompiledModel(_load(folder, module), meta, folder)
+    if not rebuild:
+        raise StaleModuleError(f"no up-to-date build of variant {options.tag} "
+                               f"(expected {folder}); run `python codegen/build.py`")
+    t_start = time.perf_counter()
+    system = build_model(options)
+    src = generate(system, model_hash=h, file_hashes=hashes, use_cse=use_cse, module=module)
+    timings = dict(src.timings)
+    root.mkdir(parents=True, exist_ok=True)
+    tmp = root / f".tmp-{module}-{os.getpid()}"
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    write(src, tmp)
+    t0 = time.perf_counter()
+    timings.update(compile_variant(tmp, module))
+    try:
+        os.rename(tmp, folder)  # atomic: concurrent builders never see half a folder
+    except OSError:
+        shutil.rmtree(tmp, ignore_errors=True)  # another process finished first
+    timings["total"] = time.perf_counter() - t_start
+    size = sum((folder / f).stat().st_size for f in src.files)
+    timings["generated source bytes"] = size
+    meta = json.loads((folder / "meta.json").read_text())
+    if verbose:
+        print(f"built {module} in {timings['total']:.1f} s ({size / 1024:.0f} KiB of source)")
+        for k, v in timings.items():
+            if k not in ("total", "generated source bytes"):
+                print(f"    {k:32s} {v:7.2f} s")
+    return CompiledModel(_load(folder, module), meta, folder, timings)
+
+
+def _parse_fault(text: str):
+    try:
+        kind, planet = text.split(":")
+        planet = int(planet)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--fault {text!r} must look like KIND:PLANET, e.g. "
+                                         "outer_spall:1") from None
+    if kind not in FAULT_KINDS:
+        raise argparse.ArgumentTypeError(f"--fault kind {kind!r} is not one of {FAULT_KINDS}")
+    return kind, planet
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python codegen/build.py", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--planets", type=int)
+    ap.add_argument("--balls", type=int)
+    ap.add_argument("--support", choices=["ball", "linear"])
+    ap.add_argument("--omega", choices=["state", "nominal"])
+    ap.add_argument("--fault", action="append", type=_parse_fault, default=[],
+                    help="fault kind and planet, e.g. inner_spall:1 (repeatable)")
+    ap.add_argument("--no-cse", action="store_true", help="print expressions without CSE")
+    ap.add_argument("--docs-only", action="store_true", help="only write the docs pages")
+    ap.add_argument("--no-docs", action="store_true", help="do not write the docs pages")
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    custom = any(x is not None for x in (args.planets, args.balls, args.support, args.omega)) \
+        or args.fault
+    if not args.docs_only:
+        if custom:
+            kw = {k: v for k, v in (("planets", args.planets), ("balls", args.balls),
+                                    ("support", args.support), ("omega", args.omega)) if v}
+            variants = {"custom": ModelOptions(faults=tuple(args.fault), **kw)}
+        else:
+            variants = STANDARD_VARIANTS
+        for name, opts in variants.items():
+            m = get_variant(opts, use_cse=not args.no_cse, verbose=True)
+            print(f"{name:10s} {m.meta['module']}: {m.n_states} states, "
+                  f"{m.meta['jacobian']['nnz']} Jacobian nonzeros, {len(m.output_names)} outputs")
+    if not args.no_docs:
+        from epicycle.model.document import write_docs
+        written = write_docs()
+        print(f"docs: {len(written)} page(s) {'written' if written else 'up to date'}")
+    print(f"done in {time.perf_counter() - t0:.2f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,239 @@
+"""Reference configurations shared by tests, docs, benchmarks and the default scenario.
+
+* :func:`lin_parker` - the example system of Lin & Parker (1999), J. Vib. Acoust. 121,
+  Table 1 (values quoted in ``shared/notes/paper-notes.md``).
+* :func:`default_values` - the paper-like default gearbox: a single-stage planetary with
+  3 planets on 6204 ball bearings (8 balls), sized so the outer race turns at about
+  70 rad/s relative to the carrier (paper sec. 5).  Every value states its source or
+  reasoning in :data:`DEFAULT_SOURCES`.
+
+All values SI.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .hertz import CATALOGUE, ball_stiffness
+from .planetary import ModelOptions, equal_spacing
+
+# --------------------------------------------------------------------------------------
+# Lin & Parker (1999) example
+# --------------------------------------------------------------------------------------
+
+LIN_PARKER_FREQUENCIES_N3 = {
+    "rotational": [0.0, 1475.7, 1930.3, 2658.3, 7462.8, 11775.3],
+    "translational": [743.2, 1102.4, 1896.0, 2276.4, 6986.3, 9647.9],
+}
+"""Natural frequencies (Hz) of the Lin & Parker example for N = 3 (their Table 2)."""
+
+
+def lin_parker_options(planets: int = 3) -> ModelOptions:
+    """Linear planet support, constant mesh stiffness, Omega = 0, no drivetrain ends."""
+    return ModelOptions(planets=planets, support="linear", omega="nominal", mesh="constant",
+                        motor=False, load=False)
+
+
+def lin_parker(planets: int = 3) -> dict:
+    """Parameter values of the Lin & Parker example (SI).
+
+    Masses sun/ring/carrier/planet 0.40/2.35/5.43/0.66 kg; I/r^2 0.39/3.00/6.29/0.61 kg
+    with r the base radius (carrier: the radius of the planet centres, taken as half
+    the quoted "base diameter" 176.8 mm); base diameters 77.4/275.0/176.8/100.3 mm;
+    k_sp = k_rp = 5e8 N/m; all bearings 1e8 N/m; ring torsional 1e9 N/m (on u = r
+    theta, so k_rt = 1e9 r_r^2 N m/rad); sun and carrier torsional 0; pressure angle
+    24.6 deg; Omega = 0; no damping.
+    """
+    rb_s, rb_r, r_c, rb_p = 77.4e-3 / 2, 275.0e-3 / 2, 176.8e-3 / 2, 100.3e-3 / 2
+    v = {
+        "m_s": 0.40, "m_r": 2.35, "m_c": 5.43, "m_p": 0.66,
+        "I_s": 0.39 * rb_s ** 2, "I_r": 3.00 * rb_r ** 2, "I_c": 6.29 * r_c ** 2,
+        "I_p": 0.61 * rb_p ** 2,
+        "rb_s": rb_s, "rb_r": rb_r, "rb_p": rb_p, "r_c": r_c,
+        "alpha_s": math.radians(24.6), "alpha_r": math.radians(24.6),
+        "k_sp": 5e8, "k_rp": 5e8, "c_sp": 0.0, "c_rp": 0.0,
+        "k_s": 1e8, "k_r": 1e8, "k_c": 1e8, "k_pin": 1e8,
+        "c_s": 0.0, "c_r": 0.0, "c_c": 0.0, "c_pin": 0.0,
+        "k_rt": 1e9 * rb_r ** 2, "c_rt": 0.0, "k_st": 0.0, "c_st": 0.0,
+        "k_ct": 0.0, "c_ct": 0.0,
+        # tooth numbers only set the mesh phase (no effect with constant stiffness)
+        "Z_s": 1.0, "Z_r": 1.0, "gamma_rs": 0.0, "Omega0": 0.0,
+    }
+    v.update(equal_spacing(planets))
+    return v
+
+
+# --------------------------------------------------------------------------------------
+# The default gearbox
+# --------------------------------------------------------------------------------------
+
+GEAR = {"Z_s": 21, "Z_p": 33, "Z_r": 87, "module": 2.5e-3, "pressure_angle": math.radians(20.0),
+        "face_width": 20e-3}
+"""Tooth numbers and module: Z_r = Z_s + 2 Z_p; (Z_s + Z_r)/3 = 36 so three equally spaced
+planets assemble; module 2.5 mm, 20 deg standard involute, 20 mm face."""
+
+BEARING = CATALOGUE["6204"]
+STEEL = 7850.0  # kg/m^3
+
+DEFAULT_SOURCES = {
+    "Z_s, Z_r": "GEAR: assembly condition (Z_s + Z_r)/N integer, Z_r = Z_s + 2 Z_p",
+    "rb_*, r_c": "standard involute geometry: r = m Z / 2, r_b = r cos(20 deg), r_c = r_s + r_p",
+    "m_*, I_*": "steel discs/annuli of 20 mm face (rho = 7850 kg/m^3); carrier two 10 mm plates",
+    "k_sp, k_rp tables": "ISO 6336 single-pair stiffness c' ~ 14 N/(mm um) x 20 mm face; "
+                         "double-pair zones from the contact ratio (mesh_stiffness_table)",
+    "c_sp, c_rp": "5 % of critical on the mesh's equivalent mass (Kahraman & Singh range 1-10 %)",
+    "k_s, k_r, k_c": "1e8 N/m rolling-bearing supports (Lin & Parker's example value)",
+    "k_rt": "ring bolted to the housing: 1e9 N/m on r_r theta_r (Lin & Parker)",
+    "k_ball": "6204 geometry, Hamrock-Brewe contacts in series (eqs. 17-19 corrected)",
+    "k_pin, k_bore": "press fits of inner race on pin and outer race in bore: 2e9 N/m",
+    "m_spr, k_spr, c_spr": "Sawalhi & Randall (2008)-type sprung mass tuned to 6 kHz, 5 % damping",
+    "clearance": "6204 normal (CN) radial internal clearance range 5-20 um: 5 um",
+    "omega_ref": "motor speed that turns the outer race at 70 rad/s relative to the carrier",
+    "T_load": "120 N m on the carrier: ~0.8 kN radial load per planet bearing (C_0 = 6.55 kN)",
+    "I_m, I_load, k_in, k_out": "a 4 kW motor, a flexible coupling and a brake drum",
+    "k_reg, c_reg": "speed loop of ~5 Hz bandwidth, damping ratio 0.7, on the reflected inertia",
+}
+
+
+def contact_ratio(z1, z2, internal, module, alpha):
+    """Transverse contact ratio of a standard (addendum = module) spur pair."""
+    r1, r2 = module * z1 / 2, module * z2 / 2
+    rb1, rb2 = r1 * math.cos(alpha), r2 * math.cos(alpha)
+    ra1 = r1 + module
+    pb = math.pi * module * math.cos(alpha)
+    if internal:  # z2 is the internal (ring) gear, addendum inwards
+        ra2 = r2 - module
+        a = r2 - r1
+        return (math.sqrt(ra1 ** 2 - rb1 ** 2) - math.sqrt(ra2 ** 2 - rb2 ** 2)
+                + a * math.sin(alpha)) / pb
+    ra2 = r2 + module
+    a = r1 + r2
+    return (math.sqrt(ra1 ** 2 - rb1 ** 2) + math.sqrt(ra2 ** 2 - rb2 ** 2)
+            - a * math.sin(alpha)) / pb
+
+
+def mesh_stiffness_table(size, k_single, contact, smooth=0.04):
+    """Mesh stiffness over one mesh cycle: the contact-ratio square wave, smoothed.
+
+    Over a mesh cycle of unit length two tooth pairs are in contact for a fraction
+    ``contact - 1`` and one pair for ``2 - contact``; each pair contributes
+    ``k_single``.  The edges are smoothed by raised-cosine ramps of width ``smooth``
+    (cycles), which keeps the Jacobian bounded.
+
+    Returns
+    -------
+    ndarray, shape (size,)
+        N/m at ``s = i / size``.
+    """
+    if not 1.0 < contact < 2.0:
+        raise ValueError(f"contact ratio {contact!r} must lie in (1, 2) for this model")
+    if not 0 < smooth < min(contact - 1, 2 - contact):
+        raise ValueError(f"smooth = {smooth!r} must be > 0 and smaller than both contact zones")
+    s = np.arange(size) / size
+    double = contact - 1.0
+
+    def ramp(x):  # 0 -> 1 over [-smooth/2, smooth/2]
+        z = np.clip(x / smooth + 0.5, 0.0, 1.0)
+        return 0.5 - 0.5 * np.cos(np.pi * z)
+
+    # double contact on [0, double), rising edge at s = 0 (= 1), falling at s = double
+    d = ramp(s) - ramp(s - double) + ramp(s - 1.0)
+    return k_single * (1.0 + d)
+
+
+def _geometry():
+    g = GEAR
+    m, a = g["module"], g["pressure_angle"]
+    r_s, r_p, r_r = m * g["Z_s"] / 2, m * g["Z_p"] / 2, m * g["Z_r"] / 2
+    return r_s, r_p, r_r, a
+
+
+def default_options(**kw) -> ModelOptions:
+    return ModelOptions(**kw)
+
+
+def default_values(planets: int = 3) -> dict:
+    """Parameter values of the default gearbox (SI), see :data:`DEFAULT_SOURCES`."""
+    g = GEAR
+    r_s, r_p, r_r, alpha = _geometry()
+    b = g["face_width"]
+    r_c = r_s + r_p
+    # masses and inertias: steel discs / annuli
+    m_s = math.pi * r_s ** 2 * b * STEEL
+    bore = 47e-3 / 2  # planet bore = 6204 outer diameter
+    m_p = math.pi * (r_p ** 2 - bore ** 2) * b * STEEL
+    r_out = r_r + 16e-3
+    m_r = math.pi * (r_out ** 2 - r_r ** 2) * b * STEEL
+    r_carrier = r_c + 25e-3
+    m_c = math.pi * r_carrier ** 2 * 20e-3 * STEEL
+    v = {
+        "m_s": m_s, "I_s": 0.5 * m_s * r_s ** 2,
+        "m_p": m_p, "I_p": 0.5 * m_p * (r_p ** 2 + bore ** 2),
+        "m_r": m_r, "I_r": 0.5 * m_r * (r_out ** 2 + r_r ** 2),
+        "m_c": m_c, "I_c": 0.5 * m_c * r_carrier ** 2,
+        "rb_s": r_s * math.cos(alpha), "rb_p": r_p * math.cos(alpha),
+        "rb_r": r_r * math.cos(alpha), "r_c": r_c,
+        "alpha_s": alpha, "alpha_r": alpha,
+        "Z_s": float(g["Z_s"]), "Z_r": float(g["Z_r"]), "gamma_rs": 0.0,
+        "k_s": 1e8, "k_r": 1e8, "k_c": 1e8,
+        "k_rt": 1e9 * r_r ** 2,
+        "k_pin": 2e9, "k_bore": 2e9,
+        # bearing
+        "m_in": 0.04, "m_out": 0.05, "m_spr": 0.05,
+        "k_ball": ball_stiffness(BEARING), "clearance": 5e-6,
+        "D_b": BEARING.d_ball, "D_p": BEARING.d_pitch, "alpha_b": 0.0, "cage0": 0.0,
+    }
+    v["k_spr"] = v["m_spr"] * (2 * math.pi * 6000.0) ** 2
+    v["c_spr"] = 2 * 0.05 * math.sqrt(v["k_spr"] * v["m_spr"])
+    # mean mesh stiffness for damping: single pair c' = 14 N/(mm um) * face (mm)
+    k_single = 14e9 * b
+    eps_sp = contact_ratio(g["Z_s"], g["Z_p"], False, g["module"], alpha)
+    eps_rp = contact_ratio(g["Z_p"], g["Z_r"], True, g["module"], alpha)
+    k_sp_mean, k_rp_mean = k_single * eps_sp, k_single * eps_rp
+    m_eq_sp = 1 / (v["rb_s"] ** 2 / v["I_s"] + v["rb_p"] ** 2 / v["I_p"])
+    m_eq_rp = 1 / (1 / v["m_r"] + v["rb_p"] ** 2 / v["I_p"])
+    v["c_sp"] = 2 * 0.05 * math.sqrt(k_sp_mean * m_eq_sp)
+    v["c_rp"] = 2 * 0.05 * math.sqrt(k_rp_mean * m_eq_rp)
+    zeta = 0.02
+    v["c_s"] = 2 * zeta * math.sqrt(v["k_s"] * m_s)
+    v["c_r"] = 2 * zeta * math.sqrt(v["k_r"] * m_r)
+    v["c_c"] = 2 * zeta * math.sqrt(v["k_c"] * m_c)
+    v["c_rt"] = 2 * zeta * math.sqrt(v["k_rt"] * v["I_r"])
+    v["c_pin"] = 2 * zeta * math.sqrt(v["k_pin"] * v["m_in"])
+    v["c_bore"] = 2 * zeta * math.sqrt(v["k_bore"] * v["m_out"])
+    # drivetrain
+    ratio = 1 + g["Z_r"] / g["Z_s"]
+    omega_o_c = 70.0                              # outer race rel. carrier, rad/s (paper)
+    omega_c = omega_o_c * g["Z_p"] / g["Z_r"]     # |omega_p - omega_c| = Z_r/Z_p omega_c
+    v["omega_ref"] = ratio * omega_c
+    v["T_load"] = 120.0
+    v["c_load"] = 0.0
+    v["T_ff"] = v["T_load"] / ratio
+    v["I_m"] = 0.012
+    v["I_load"] = 0.25
+    v["k_in"] = 2.0e4
+    v["c_in"] = 2 * 0.05 * math.sqrt(v["k_in"] * v["I_m"])
+    v["k_out"] = 8.0e4
+    v["c_out"] = 2 * 0.05 * math.sqrt(v["k_out"] * v["I_load"])
+    j_reflected = v["I_m"] + v["I_s"] + (v["I_load"] + v["I_c"]) / ratio ** 2
+    wn = 2 * math.pi * 5.0
+    v["k_reg"] = j_reflected * wn ** 2
+    v["c_reg"] = 2 * 0.7 * math.sqrt(v["k_reg"] * j_reflected)
+    v.update(equal_spacing(planets))
+    v["_eps_sp"], v["_eps_rp"], v["_k_single"] = eps_sp, eps_rp, k_single
+    return v
+
+
+def default_tables(size: int = 256) -> list:
+    """Mesh stiffness tables of the default gearbox, ``[k_sp_table, k_rp_table]``, N/m."""
+    v = default_values()
+    return [mesh_stiffness_table(size, v["_k_single"], v["_eps_sp"]),
+            mesh_stiffness_table(size, v["_k_single"], v["_eps_rp"])]
+
+
+def model_values(system, values: dict) -> dict:
+    """The subset of ``values`` that ``system`` declares (drops helper keys)."""
+    names = system.parameters()
+    return {k: values[k] for k in names if k in values}
