@@ -120,7 +120,7 @@ def _exact_stiffness(rx, ry, e_star):
     ratio = r_big / r_small
     a_sum = 1 / (2 * r_big)
     if abs(ratio - 1) < 1e-12:
-        return 4.0 / 3.0 * e_star * math.sqrt(1 / (1 / rx + 1 / ry))
+        return 4.0 / 3.0 * e_star * math.sqrt(rx)
 
     def f(e):
         m = e * e

@@ -1,0 +1,73 @@
+"""TOML model configurations: structural options plus SI parameter values.
+
+Format (``configs/lin_parker.toml`` is an example)::
+
+    [model]                 # ModelOptions fields
+    planets = 3
+    support = "linear"
+
+    [parameters]            # SI values by parameter name (see docs/model/parameters.md)
+    m_s = 0.40
+
+    [tables]                # optional runtime tables, by table name (lists of N/m)
+    k_sp_table = [...]
+
+Files are parsed with :mod:`tomllib` (no evaluation of their text).  Unknown sections,
+keys and parameter names, and non-numeric values, are errors naming the key.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import fields
+from pathlib import Path
+
+from .planetary import ModelOptions
+
+_OPTION_TYPES = {f.name: f.type for f in fields(ModelOptions)}
+
+
+class ConfigError(ValueError):
+    """A configuration file with a bad key or value; the message names both."""
+
+
+def options_from_table(table: dict, where: str = "[model]") -> ModelOptions:
+    kw = {}
+    for k, v in table.items():
+        if k not in _OPTION_TYPES:
+            raise ConfigError(f"{where}: unknown key {k!r} (allowed: {sorted(_OPTION_TYPES)})")
+        if k == "faults":
+            if not isinstance(v, list) or not all(
+                    isinstance(f, list) and len(f) == 2 and isinstance(f[0], str)
+                    and isinstance(f[1], int) for f in v):
+                raise ConfigError(f"{where}: faults = {v!r} must be a list of [kind, planet]")
+            v = tuple(tuple(f) for f in v)
+        kw[k] = v
+    return ModelOptions(**kw)
+
+
+def load_config(path) -> tuple[ModelOptions, dict, dict]:
+    """Read a model configuration: ``(options, values, tables)``."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"config file {str(path)!r} does not exist")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML ({exc})") from None
+    unknown = set(data) - {"model", "parameters", "tables", "meta"}
+    if unknown:
+        raise ConfigError(f"{path}: unknown section(s) {sorted(unknown)}")
+    options = options_from_table(data.get("model", {}), f"{path} [model]")
+    values = {}
+    for k, v in data.get("parameters", {}).items():
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ConfigError(f"{path} [parameters]: {k} = {v!r} must be a finite number")
+        values[k] = float(v)
+    tables = {}
+    for k, v in data.get("tables", {}).items():
+        if not isinstance(v, list) or not all(isinstance(x, (int, float)) for x in v):
+            raise ConfigError(f"{path} [tables]: {k} must be a list of numbers")
+        tables[k] = [float(x) for x in v]
+    return options, values, tables
