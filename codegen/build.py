@@ -131,10 +131,9 @@ def get_variant(options: ModelOptions | None = None, *, rebuild: bool = True, us
         If False and the variant is missing or stale, raise :class:`StaleModuleError`
         instead of building.
     """
+    from epicycle.codegen.compile import compile_variant
+    from epicycle.codegen.generate import generate, write
     from epicycle.model import build as build_model
-
-    from .compile import compile_variant
-    from .generate import generate, write
 
     options = options or ModelOptions()
     options.check()
@@ -158,7 +157,6 @@ def get_variant(options: ModelOptions | None = None, *, rebuild: bool = True, us
     if tmp.exists():
         shutil.rmtree(tmp)
     write(src, tmp)
-    t0 = time.perf_counter()
     timings.update(compile_variant(tmp, module))
     try:
         os.rename(tmp, folder)  # atomic: concurrent builders never see half a folder
@@ -224,4 +222,6 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # run the package's copy of this module, so that there is one CompiledModel class
+    from epicycle.codegen.build import main as _main
+    sys.exit(_main())

@@ -124,7 +124,7 @@ def generate(system, *, model_hash: str, file_hashes: dict, use_cse: bool = True
     t0 = time.perf_counter()
     pattern = sorted(d.jacobian, key=lambda ij: (ij[1], ij[0]))
     indptr = [0] * (n + 1)
-    for (i, j) in pattern:
+    for (_, j) in pattern:
         indptr[j + 1] += 1
     for j in range(n):
         indptr[j + 1] += indptr[j]

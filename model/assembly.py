@@ -180,7 +180,7 @@ class System:
                     raise ModelError(f"{c.name}: load on {load.coordinate}, which is not a "
                                      "coordinate of the model")
                 self._check_symbols(c.name, load.value, allowed, owned)
-        for k, tab in enumerate(self.tables):
+        for tab in self.tables:
             if tab.size < 4:
                 raise ModelError(f"table {tab.name}: size {tab.size} must be >= 4")
 

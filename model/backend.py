@@ -13,8 +13,8 @@ objects, which :func:`from_symengine` maps onto the derivative classes (``fdiff`
 
 from __future__ import annotations
 
-import sympy as sp
 import symengine as se
+import sympy as sp
 
 from .symbols import NAMED_FUNCTIONS
 

@@ -19,7 +19,7 @@ from sympy.printing.latex import LatexPrinter
 from .component import Connection
 from .faults import FAULT_KINDS
 from .planetary import ModelOptions, build
-from .symbols import Hertz15, Hertz15D, Spall, SpallD, Table, TableD, t
+from .symbols import t
 
 DOCS = Path(__file__).resolve().parent.parent / "docs" / "derived"
 
@@ -191,7 +191,7 @@ def write_docs(folder: Path | None = None, force: bool = False) -> list[Path]:
                          "do not edit -->\n\n" + _equations_page(
                              build(ModelOptions()), "Equations of motion (default model)",
                              "The default model: 3 planets on 8-ball bearings, frame speed "
-                             r"$\Omega = \dot\theta_c$ (`omega = "state"`), tabulated mesh "
+                             r"$\Omega = \dot\theta_c$ (omega = 'state'), tabulated mesh "
                              "stiffness, motor and load.  Coordinates are written without "
                              "their time argument.")),
         "faults.md": _faults_page(stamp),

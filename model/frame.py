@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import sympy as sp
 
+from .component import ModelError
 from .symbols import coordinate, param, t
 
 OMEGA_MODES = ("state", "nominal")
@@ -56,10 +57,14 @@ class CarrierFrame:
         self.mode = mode
         self.angle = coordinate("theta_f")
         self.omega0 = param("Omega0") if mode == "nominal" else None
+        self.carrier_angle = None
 
     def angle_value(self, carrier_angle):
         """The expression that replaces ``theta_f``: ``theta_c(t)`` or ``Omega0 t``."""
         if self.mode == "state":
+            if carrier_angle is None:
+                raise ModelError("frame: omega = 'state' needs the carrier's rotation "
+                                 "(frame.carrier_angle is not set)")
             return carrier_angle
         return self.omega0 * t
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from .symbols import Table, TableD, table_numeric, table_numeric_d, t
+from .symbols import Table, TableD, t, table_numeric, table_numeric_d
 
 
 def substitution(derived, system, y, values, tables, time=0.0, prec=30):

@@ -13,16 +13,24 @@ last the load ``th_load``.
 from __future__ import annotations
 
 import math
+from dataclasses import asdict, dataclass, field
 
 import sympy as sp
-from dataclasses import asdict, dataclass, field
 
 from .assembly import System, TableInfo
 from .bearing import BallBearing
 from .bodies import Body
 from .component import ModelError
-from .connections import (LinearLink, LoadTorque, Mesh, PinSupport, SpeedRegulatedDrive,
-                          TorsionalCoupling, TorsionalSupport, TranslationalSupport)
+from .connections import (
+    LinearLink,
+    LoadTorque,
+    Mesh,
+    PinSupport,
+    SpeedRegulatedDrive,
+    TorsionalCoupling,
+    TorsionalSupport,
+    TranslationalSupport,
+)
 from .faults import FAULT_KINDS, make_fault
 from .frame import OMEGA_MODES, CarrierFrame
 from .symbols import param

@@ -8,8 +8,15 @@ import sympy as sp
 from scipy.optimize import brentq
 
 from epicycle.model import ModelOptions, build
-from epicycle.model.hertz import (CATALOGUE, BallBearingGeometry, _exact_stiffness,
-                                  ball_stiffness, contact_stiffness, curvature, series)
+from epicycle.model.hertz import (
+    CATALOGUE,
+    BallBearingGeometry,
+    _exact_stiffness,
+    ball_stiffness,
+    contact_stiffness,
+    curvature,
+    series,
+)
 
 
 def test_exact_solution_reduces_to_sphere_on_sphere():

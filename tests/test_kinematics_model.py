@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-import sympy as sp
 
 from epicycle.model import ModelOptions, build
 from epicycle.model.numeric import evaluate, substitution

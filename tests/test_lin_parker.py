@@ -9,8 +9,7 @@ import pytest
 
 from epicycle.model import build
 from epicycle.model.modal import classify, linearize, modes
-from epicycle.model.reference import (LIN_PARKER_FREQUENCIES_N3, lin_parker,
-                                      lin_parker_options)
+from epicycle.model.reference import LIN_PARKER_FREQUENCIES_N3, lin_parker, lin_parker_options
 
 
 def _classified(n):

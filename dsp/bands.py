@@ -1,0 +1,112 @@
+"""Fault bands from characteristic frequencies, per-band metrics and a fault ranking.
+
+A fault is described by its characteristic frequency ``f`` and, optionally, a
+modulation frequency ``s``: its lines sit at ``k f + l s`` (``k = 1..harmonics``,
+``|l| <= sidebands``), e.g. ``k BPFO^c +/- l f_o`` for a rotating outer race.  Slip moves
+the real lines up to a few percent below the kinematic values, so each line is searched
+in ``[c - tol k f - df, c + tol k f + df]`` (``tol`` relative slip, ``df`` one bin).
+
+Per band: the peak amplitude, its location, the median of the spectrum in a
+neighbourhood (``median_width_hz`` on each side, the band itself excluded), and the
+ratio peak / median in dB.  The fault **score** is the mean of that ratio over the
+central lines ``l = 0`` of the first ``harmonics`` harmonics; a fault is **detected**
+when its score reaches ``threshold_db`` (default 6 dB: the central lines stand on
+average at twice the local median amplitude; calibrated in tests/test_dsp_cwru.py
+against the CWRU healthy record).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _checks
+
+
+@dataclass(frozen=True)
+class FaultSpec:
+    """A candidate fault: name, characteristic and modulation frequencies (Hz)."""
+
+    name: str
+    frequency: float
+    modulation: float = 0.0
+    harmonics: int = 3
+    sidebands: int = 0
+
+    def lines(self):
+        """``[(k, l, centre_hz)]`` of the fault's lines."""
+        return [(k, l, k * self.frequency + l * self.modulation)
+                for k in range(1, self.harmonics + 1)
+                for l in range(-self.sidebands, self.sidebands + 1)
+                if k * self.frequency + l * self.modulation > 0]
+
+
+@dataclass
+class BandMetric:
+    fault: str
+    k: int
+    l: int
+    centre_hz: float
+    peak_hz: float
+    peak: float
+    median: float
+    ratio_db: float
+
+
+@dataclass
+class FaultScore:
+    fault: str
+    score: float
+    frequency_hz: float
+    detected: bool
+    bands: list = field(default_factory=list)
+
+
+def band_metrics(f, amplitude, fault: FaultSpec, *, tolerance: float = 0.02,
+                 median_width_hz: float | None = None) -> list[BandMetric]:
+    """Metrics of every line of ``fault`` in the spectrum ``(f, amplitude)``."""
+    f = np.asarray(f, dtype=float)
+    a = _checks.signal(amplitude, "amplitude", min_length=8)
+    if a.ndim != 1 or f.shape != a.shape:
+        raise ValueError(f"f and amplitude must be 1-D of equal length, got {f.shape}, {a.shape}")
+    _checks.fraction(tolerance, "tolerance", 0.0, 0.5)
+    _checks.positive(fault.frequency, f"{fault.name}.frequency")
+    df = f[1] - f[0]
+    width = median_width_hz if median_width_hz is not None else max(20 * df,
+                                                                     0.5 * fault.frequency)
+    _checks.positive(width, "median_width_hz")
+    out = []
+    for k, l, c in fault.lines():
+        half = tolerance * k * fault.frequency + df
+        if c + half > f[-1]:
+            continue
+        band = (f >= c - half) & (f <= c + half)
+        if not np.any(band):
+            continue
+        i = np.flatnonzero(band)[np.argmax(a[band])]
+        near = (np.abs(f - c) <= width) & ~band & (f > 0)
+        med = float(np.median(a[near])) if np.any(near) else float(np.median(a))
+        ratio = 20 * np.log10(a[i] / med) if med > 0 and a[i] > 0 else 0.0
+        out.append(BandMetric(fault.name, k, l, c, float(f[i]), float(a[i]), med, float(ratio)))
+    return out
+
+
+def rank_faults(f, amplitude, faults, *, tolerance: float = 0.02, threshold_db: float = 6.0,
+                median_width_hz: float | None = None) -> list[FaultScore]:
+    """Score and rank candidate faults (best first); see the module docstring."""
+    if not faults:
+        raise ValueError("faults is empty")
+    res = []
+    for fs_ in faults:
+        bands = band_metrics(f, amplitude, fs_, tolerance=tolerance,
+                             median_width_hz=median_width_hz)
+        central = [b for b in bands if b.l == 0]
+        if not central:
+            raise ValueError(f"fault {fs_.name}: no line of {fs_.frequency:.4g} Hz lies inside "
+                             f"the spectrum (0..{f[-1]:.4g} Hz)")
+        score = float(np.mean([b.ratio_db for b in central]))
+        first = min(central, key=lambda b: b.k)
+        res.append(FaultScore(fs_.name, score, first.peak_hz, score >= threshold_db, bands))
+    res.sort(key=lambda r: r.score, reverse=True)
+    return res
