@@ -3,8 +3,12 @@
 A fault is described by its characteristic frequency ``f`` and, optionally, a
 modulation frequency ``s``: its lines sit at ``k f + l s`` (``k = 1..harmonics``,
 ``|l| <= sidebands``), e.g. ``k BPFO^c +/- l f_o`` for a rotating outer race.  Slip moves
-the real lines up to a few percent below the kinematic values, so each line is searched
-in ``[c - tol k f - df, c + tol k f + df]`` (``tol`` relative slip, ``df`` one bin).
+the real lines up to a few percent below the kinematic values, by the same factor for
+every harmonic.  The search is therefore a harmonic comb: the factor ``beta`` in
+``[1 - tol, 1 + tol]`` (steps of a fraction of a bin at the top harmonic) that maximises
+the sum over ``k`` of the normalised amplitude at ``k beta f`` (+/- one bin) locates the
+lines; a peak that does not sit on a common comb (a shaft harmonic next to one
+harmonic only) does not count.
 
 Per band: the peak amplitude, its location, the median of the spectrum in a
 neighbourhood (``median_width_hz`` on each side, the band itself excluded), and the
@@ -76,16 +80,36 @@ def band_metrics(f, amplitude, fault: FaultSpec, *, tolerance: float = 0.02,
     width = median_width_hz if median_width_hz is not None else max(20 * df,
                                                                      0.5 * fault.frequency)
     _checks.positive(width, "median_width_hz")
+    k_max = fault.harmonics
+    step = 0.5 * df / (k_max * fault.frequency)
+    betas = np.arange(1 - tolerance, 1 + tolerance + step / 2, step) if tolerance > 0 \
+        else np.array([1.0])
+    norm = a / max(float(np.median(a[f > 0])), 1e-300)
+
+    def peak_near(c):
+        i = int(round(c / df))
+        lo, hi = max(i - 1, 1), min(i + 1, f.size - 1)
+        j = lo + int(np.argmax(a[lo:hi + 1]))
+        return j
+
+    comb = np.zeros(betas.size)
+    for k in range(1, k_max + 1):
+        idx = np.rint(k * fault.frequency * betas / df).astype(int)
+        ok = idx < f.size - 1
+        vals = np.zeros(betas.size)
+        for off in (-1, 0, 1):
+            ii = np.clip(idx + off, 1, f.size - 1)
+            vals = np.maximum(vals, np.where(ok, norm[ii], 0.0))
+        comb += vals
+    beta = float(betas[int(np.argmax(comb))])
     out = []
     for k, l, c in fault.lines():
-        half = tolerance * k * fault.frequency + df
-        if c + half > f[-1]:
+        centre = k * fault.frequency * beta + l * fault.modulation
+        if centre + df > f[-1]:
             continue
-        band = (f >= c - half) & (f <= c + half)
-        if not np.any(band):
-            continue
-        i = np.flatnonzero(band)[np.argmax(a[band])]
-        near = (np.abs(f - c) <= width) & ~band & (f > 0)
+        i = peak_near(centre)
+        band = np.abs(f - centre) <= 1.5 * df
+        near = (np.abs(f - centre) <= width) & ~band & (f > 0)
         med = float(np.median(a[near])) if np.any(near) else float(np.median(a))
         ratio = 20 * np.log10(a[i] / med) if med > 0 and a[i] > 0 else 0.0
         out.append(BandMetric(fault.name, k, l, c, float(f[i]), float(a[i]), med, float(ratio)))

@@ -1,0 +1,108 @@
+"""Reading measured signals: .mat, .csv, .npy and HDF5.
+
+:func:`read_signal` returns a :class:`Measurement` with the samples, the sampling rate
+and the shaft speed when the file states them (CWRU .mat files carry ``X<rec>RPM``;
+epicycle HDF5 results carry ``fs`` attributes).  Whatever the file does not state must be
+given; a value given and also stated by the file must agree, or it is an error.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+
+@dataclass
+class Measurement:
+    signal: np.ndarray
+    fs: float | None
+    rpm: float | None
+    channel: str
+    source: str
+
+
+def _pick(names, channel, path):
+    if channel is not None:
+        if channel not in names:
+            raise ValueError(f"{path}: channel {channel!r} not found; available: {sorted(names)}")
+        return channel
+    de = [n for n in names if n.endswith("DE_time")]
+    if len(de) == 1:
+        return de[0]
+    if len(names) == 1:
+        return names[0]
+    raise ValueError(f"{path}: several channels {sorted(names)}; choose one with --channel")
+
+
+def read_signal(path, *, channel: str | None = None) -> Measurement:
+    """Read one channel of a measured signal file."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"file {str(path)!r} does not exist")
+    suffix = path.suffix.lower()
+    fs = rpm = None
+    if suffix == ".mat":
+        from scipy.io import loadmat
+        data = {k: v for k, v in loadmat(path).items() if not k.startswith("__")}
+        arrays = {k: v for k, v in data.items() if isinstance(v, np.ndarray) and v.size > 16}
+        name = _pick(list(arrays), channel, path)
+        sig = np.asarray(arrays[name], dtype=float).ravel()
+        rpm_keys = [k for k in data if k.endswith("RPM")]
+        if rpm_keys:
+            rpm = float(np.asarray(data[rpm_keys[0]]).ravel()[0])
+    elif suffix == ".npy":
+        sig = np.load(path, allow_pickle=False)
+        name = channel or "signal"
+        if sig.ndim != 1:
+            raise ValueError(f"{path}: array of shape {sig.shape}; a 1-D signal is needed")
+    elif suffix == ".csv":
+        import csv
+        with path.open(newline="") as fh:
+            rows = list(csv.reader(fh))
+        header = rows[0]
+        numeric = all(_is_float(c) for c in header)
+        body = rows if numeric else rows[1:]
+        cols = [f"col{i}" for i in range(len(header))] if numeric else [h.strip() for h in header]
+        name = _pick(cols, channel, path)
+        j = cols.index(name)
+        try:
+            sig = np.array([float(r[j]) for r in body if r])
+        except ValueError as exc:
+            raise ValueError(f"{path}: column {name!r} is not numeric ({exc})") from None
+    elif suffix in (".h5", ".hdf5"):
+        import h5py
+        with h5py.File(path, "r") as fh:
+            names = []
+            fh.visititems(lambda n, o: names.append(n) if isinstance(o, h5py.Dataset)
+                          and o.ndim == 1 and o.size > 16 else None)
+            name = _pick(names, channel, path)
+            ds = fh[name]
+            sig = np.asarray(ds[...], dtype=float)
+            for holder in (ds, ds.parent, fh):
+                if fs is None and "fs" in holder.attrs:
+                    fs = float(holder.attrs["fs"])
+                if rpm is None and "rpm" in holder.attrs:
+                    rpm = float(holder.attrs["rpm"])
+    else:
+        raise ValueError(f"{path}: unsupported file type {suffix!r} (use .mat, .csv, .npy, .h5)")
+    return Measurement(np.asarray(sig, dtype=float), fs, rpm, name, str(path))
+
+
+def _is_float(text):
+    try:
+        float(text)
+        return True
+    except ValueError:
+        return False
+
+
+def resolve(given, stated, name, path):
+    """The value to use: given and stated must agree (1e-6 relative) if both exist."""
+    if given is not None and stated is not None and abs(given - stated) > 1e-6 * abs(stated):
+        raise ValueError(f"--{name} {given} contradicts the file {path}, which says {stated}")
+    value = given if given is not None else stated
+    if value is None:
+        raise ValueError(f"{path} does not state the {name}; give --{name}")
+    return float(value)
