@@ -14,9 +14,10 @@ Per band: the peak amplitude, its location, the median of the spectrum in a
 neighbourhood (``median_width_hz`` on each side, the band itself excluded), and the
 ratio peak / median in dB.  The fault **score** is the mean of that ratio over the
 central lines ``l = 0`` of the first ``harmonics`` harmonics; a fault is **detected**
-when its score reaches ``threshold_db`` (default 6 dB: the central lines stand on
-average at twice the local median amplitude; calibrated in tests/test_dsp_cwru.py
-against the CWRU healthy record).
+when its score reaches ``threshold_db`` (default :data:`DETECTION_DB` = 15 dB: the
+central lines stand on average 5.6 times above the local median amplitude).  On the
+CWRU records the healthy record 97 scores at most 10.4 dB and the inner- and outer-race
+records about 40 dB (tests/test_dsp_cwru.py); noise alone gives 5-8 dB.
 """
 
 from __future__ import annotations
@@ -26,6 +27,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _checks
+
+DETECTION_DB = 15.0
+"""Default detection threshold of a fault score, dB (see the module docstring)."""
 
 
 @dataclass(frozen=True)
@@ -116,7 +120,7 @@ def band_metrics(f, amplitude, fault: FaultSpec, *, tolerance: float = 0.02,
     return out
 
 
-def rank_faults(f, amplitude, faults, *, tolerance: float = 0.02, threshold_db: float = 6.0,
+def rank_faults(f, amplitude, faults, *, tolerance: float = 0.02, threshold_db: float = DETECTION_DB,
                 median_width_hz: float | None = None) -> list[FaultScore]:
     """Score and rank candidate faults (best first); see the module docstring."""
     if not faults:

@@ -7,20 +7,13 @@ from pathlib import Path
 
 from epicycle.kinematics import bearing_frequencies
 
-from .bands import FaultSpec, rank_faults
+from .bands import DETECTION_DB, FaultSpec, rank_faults
 from .io import read_signal, resolve
 from .pipeline import benchmark
 
 #: catalogue geometry (ball diameter, pitch diameter in inches, balls); 6205: the CWRU
 #: drive-end bearing (shared/data/cwru/README.md), 6204: SKF catalogue.
 BEARINGS = {"6205": (0.3126, 1.537, 9), "6204": (0.3125, 1.3189, 8)}
-
-DETECTION_DB = 15.0
-"""Detection threshold of the fault score (dB): the fault's first three lines stand on
-average 5.6 x above the local median of the squared-envelope spectrum.  The CWRU healthy
-record 97 scores at most 10.4 dB, the inner- and outer-race records about 40 dB
-(tests/test_dsp_cwru.py)."""
-
 
 def diagnose(path, *, channel=None, fs=None, rpm=None, bearing="6205", geometry=None,
              band="emd", tolerance=0.02, threshold_db=DETECTION_DB, figures=None):
