@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from .hertz import CATALOGUE, ball_stiffness
+from .hertz import CATALOGUE, BallBearingGeometry, ball_stiffness
 from .planetary import ModelOptions, equal_spacing
 
 # --------------------------------------------------------------------------------------
@@ -69,12 +69,6 @@ def lin_parker(planets: int = 3) -> dict:
 # The default gearbox
 # --------------------------------------------------------------------------------------
 
-GEAR = {"Z_s": 21, "Z_p": 33, "Z_r": 87, "module": 2.5e-3, "pressure_angle": math.radians(20.0),
-        "face_width": 20e-3}
-"""Tooth numbers and module: Z_r = Z_s + 2 Z_p; (Z_s + Z_r)/3 = 36 so three equally spaced
-planets assemble; module 2.5 mm, 20 deg standard involute, 20 mm face."""
-
-BEARING = CATALOGUE["6204"]
 STEEL = 7850.0  # kg/m^3
 
 DEFAULT_SOURCES = {
@@ -143,94 +137,156 @@ def mesh_stiffness_table(size, k_single, contact, smooth=0.04):
     return k_single * (1.0 + d)
 
 
-def _geometry():
-    g = GEAR
-    m, a = g["module"], g["pressure_angle"]
-    r_s, r_p, r_r = m * g["Z_s"] / 2, m * g["Z_p"] / 2, m * g["Z_r"] / 2
-    return r_s, r_p, r_r, a
+DEFAULT_SPEC = {
+    "gearbox": {"z_sun": 21, "z_planet": 33, "z_ring": 87, "module": 2.5e-3,
+                "pressure_angle": math.radians(20.0), "face_width": 0.02, "density": STEEL,
+                "mesh_damping_ratio": 0.05, "support_stiffness": 1e8,
+                "support_damping_ratio": 0.02, "ring_torsional_stiffness": 1e9 * (2.5e-3 * 87 / 2) ** 2},
+    "mesh": {"stiffness": "square-wave", "single_pair_stiffness": 14e9 * 0.02, "smoothing": 0.04,
+             "sun_ring_phase": 0.0},
+    "bearing": {"catalogue": "6204", "clearance": 5e-6, "conformity": 0.52, "m_inner": 0.04,
+                "m_outer": 0.05, "m_sprung": 0.05, "sprung_frequency": 6000.0,
+                "sprung_damping_ratio": 0.05, "k_pin": 2e9, "k_bore": 2e9, "cage0": 0.0},
+    "operating": {"outer_race_speed": 70.0, "load_torque": 120.0, "motor_inertia": 0.012,
+                  "load_inertia": 0.25, "input_shaft_stiffness": 2e4,
+                  "output_shaft_stiffness": 8e4, "speed_loop_bandwidth": 5.0},
+}
+"""The default gearbox (sources in :data:`DEFAULT_SOURCES`); ``scenarios/default.toml`` is
+its TOML form (a test keeps the two equal)."""
 
 
-def default_options(**kw) -> ModelOptions:
-    return ModelOptions(**kw)
+def bearing_geometry(b: dict) -> BallBearingGeometry:
+    """Geometry from a bearing spec: a catalogue name or d_ball, d_pitch, n_balls."""
+    if "catalogue" in b:
+        if b["catalogue"] not in CATALOGUE:
+            raise ValueError(f"bearing catalogue {b['catalogue']!r} unknown "
+                             f"(known: {sorted(CATALOGUE)})")
+        g = CATALOGUE[b["catalogue"]]
+    else:
+        g = BallBearingGeometry(d_ball=float(b["d_ball"]), d_pitch=float(b["d_pitch"]),
+                                n_balls=int(b["n_balls"]))
+    if "conformity" in b:
+        g = BallBearingGeometry(g.d_ball, g.d_pitch, g.n_balls, b["conformity"], b["conformity"])
+    return g
 
 
-def default_values(planets: int = 3) -> dict:
-    """Parameter values of the default gearbox (SI), see :data:`DEFAULT_SOURCES`."""
-    g = GEAR
-    r_s, r_p, r_r, alpha = _geometry()
-    b = g["face_width"]
+def gearbox_values(spec: dict, planets: int = 3, table_size: int = 256, mesh_model="table",
+                   omega="state"):
+    """SI parameter values and mesh tables of a gearbox described by ``spec``.
+
+    ``spec`` has the sections ``gearbox``, ``mesh``, ``bearing``, ``operating`` of a
+    scenario file (see ``scenarios/default.toml`` for every key, its unit and source).
+    Masses and inertias follow from steel discs and annuli of the face width; damping
+    from damping ratios on the equivalent masses; the motor's speed set-point from the
+    outer race's speed relative to the carrier.
+
+    Returns
+    -------
+    values : dict
+    tables : list of ndarray
+        ``[k_sp_table, k_rp_table]`` (N/m) unless the mesh stiffness is constant.
+    """
+    g, b, op, m = spec["gearbox"], spec["bearing"], spec["operating"], spec["mesh"]
+    zs, zp, zr = g["z_sun"], g["z_planet"], g["z_ring"]
+    mod, alpha, face = g["module"], g["pressure_angle"], g["face_width"]
+    rho = g.get("density", STEEL)
+    r_s, r_p, r_r = mod * zs / 2, mod * zp / 2, mod * zr / 2
     r_c = r_s + r_p
-    # masses and inertias: steel discs / annuli
-    m_s = math.pi * r_s ** 2 * b * STEEL
-    bore = 47e-3 / 2  # planet bore = 6204 outer diameter
-    m_p = math.pi * (r_p ** 2 - bore ** 2) * b * STEEL
+    geo = bearing_geometry(b)
+    bore_r = min(0.5 * (geo.d_pitch + geo.d_ball) + 2.2e-3, 0.9 * r_p)  # race wall ~2.2 mm
+    v = {}
+    v["m_s"] = math.pi * r_s ** 2 * face * rho
+    v["I_s"] = 0.5 * v["m_s"] * r_s ** 2
+    v["m_p"] = math.pi * (r_p ** 2 - bore_r ** 2) * face * rho
+    v["I_p"] = 0.5 * v["m_p"] * (r_p ** 2 + bore_r ** 2)
     r_out = r_r + 16e-3
-    m_r = math.pi * (r_out ** 2 - r_r ** 2) * b * STEEL
-    r_carrier = r_c + 25e-3
-    m_c = math.pi * r_carrier ** 2 * 20e-3 * STEEL
-    v = {
-        "m_s": m_s, "I_s": 0.5 * m_s * r_s ** 2,
-        "m_p": m_p, "I_p": 0.5 * m_p * (r_p ** 2 + bore ** 2),
-        "m_r": m_r, "I_r": 0.5 * m_r * (r_out ** 2 + r_r ** 2),
-        "m_c": m_c, "I_c": 0.5 * m_c * r_carrier ** 2,
-        "rb_s": r_s * math.cos(alpha), "rb_p": r_p * math.cos(alpha),
-        "rb_r": r_r * math.cos(alpha), "r_c": r_c,
-        "alpha_s": alpha, "alpha_r": alpha,
-        "Z_s": float(g["Z_s"]), "Z_r": float(g["Z_r"]), "gamma_rs": 0.0,
-        "k_s": 1e8, "k_r": 1e8, "k_c": 1e8,
-        "k_rt": 1e9 * r_r ** 2,
-        "k_pin": 2e9, "k_bore": 2e9,
-        # bearing
-        "m_in": 0.04, "m_out": 0.05, "m_spr": 0.05,
-        "k_ball": ball_stiffness(BEARING), "clearance": 5e-6,
-        "D_b": BEARING.d_ball, "D_p": BEARING.d_pitch, "alpha_b": 0.0, "cage0": 0.0,
-    }
-    v["k_spr"] = v["m_spr"] * (2 * math.pi * 6000.0) ** 2
-    v["c_spr"] = 2 * 0.05 * math.sqrt(v["k_spr"] * v["m_spr"])
-    # mean mesh stiffness for damping: single pair c' = 14 N/(mm um) * face (mm)
-    k_single = 14e9 * b
-    eps_sp = contact_ratio(g["Z_s"], g["Z_p"], False, g["module"], alpha)
-    eps_rp = contact_ratio(g["Z_p"], g["Z_r"], True, g["module"], alpha)
-    k_sp_mean, k_rp_mean = k_single * eps_sp, k_single * eps_rp
+    v["m_r"] = math.pi * (r_out ** 2 - r_r ** 2) * face * rho
+    v["I_r"] = 0.5 * v["m_r"] * (r_out ** 2 + r_r ** 2)
+    r_car = r_c + 25e-3
+    v["m_c"] = g.get("carrier_mass", math.pi * r_car ** 2 * 20e-3 * rho)
+    v["I_c"] = g.get("carrier_inertia", 0.5 * v["m_c"] * r_car ** 2)
+    v.update(rb_s=r_s * math.cos(alpha), rb_p=r_p * math.cos(alpha), rb_r=r_r * math.cos(alpha),
+             r_c=r_c, alpha_s=alpha, alpha_r=alpha, Z_s=float(zs), Z_r=float(zr),
+             gamma_rs=m.get("sun_ring_phase", 0.0))
+    k_sup = g.get("support_stiffness", 1e8)
+    zeta = g.get("support_damping_ratio", 0.02)
+    v.update(k_s=k_sup, k_r=k_sup, k_c=k_sup,
+             k_rt=g.get("ring_torsional_stiffness", 1e9 * r_r ** 2))
+    v["k_pin"], v["k_bore"] = b.get("k_pin", 2e9), b.get("k_bore", 2e9)
+    v["m_in"], v["m_out"] = b.get("m_inner", 0.04), b.get("m_outer", 0.05)
+    v["m_spr"] = b.get("m_sprung", 0.05)
+    v["k_ball"] = ball_stiffness(geo)
+    v["clearance"] = b["clearance"]
+    v.update(D_b=geo.d_ball, D_p=geo.d_pitch, alpha_b=geo.contact_angle, cage0=b.get("cage0", 0.0))
+    v["k_spr"] = v["m_spr"] * (2 * math.pi * b.get("sprung_frequency", 6000.0)) ** 2
+    v["c_spr"] = 2 * b.get("sprung_damping_ratio", 0.05) * math.sqrt(v["k_spr"] * v["m_spr"])
+    k_single = m.get("single_pair_stiffness", 14e9 * face)
+    eps_sp = contact_ratio(zs, zp, False, mod, alpha)
+    eps_rp = contact_ratio(zp, zr, True, mod, alpha)
+    tables = []
+    if m["stiffness"] == "square-wave":
+        smooth = m.get("smoothing", 0.04)
+        tables = [mesh_stiffness_table(table_size, k_single, eps_sp, smooth),
+                  mesh_stiffness_table(table_size, k_single, eps_rp, smooth)]
+    elif m["stiffness"] == "table":
+        for key in ("sun_planet", "ring_planet"):
+            raw = np.asarray(m[key], dtype=float)
+            s_raw = np.arange(raw.size) / raw.size
+            s_new = np.arange(table_size) / table_size  # periodic linear resampling
+            tables.append(np.interp(s_new, s_raw, raw, period=1.0))
+    k_sp_mean = float(np.mean(tables[0])) if tables else k_single * eps_sp
+    k_rp_mean = float(np.mean(tables[1])) if tables else k_single * eps_rp
+    if mesh_model == "constant" or m["stiffness"] == "constant":
+        v["k_sp"], v["k_rp"] = k_sp_mean, k_rp_mean
+        tables = []
+    zm = g.get("mesh_damping_ratio", 0.05)
     m_eq_sp = 1 / (v["rb_s"] ** 2 / v["I_s"] + v["rb_p"] ** 2 / v["I_p"])
     m_eq_rp = 1 / (1 / v["m_r"] + v["rb_p"] ** 2 / v["I_p"])
-    v["c_sp"] = 2 * 0.05 * math.sqrt(k_sp_mean * m_eq_sp)
-    v["c_rp"] = 2 * 0.05 * math.sqrt(k_rp_mean * m_eq_rp)
-    zeta = 0.02
-    v["c_s"] = 2 * zeta * math.sqrt(v["k_s"] * m_s)
-    v["c_r"] = 2 * zeta * math.sqrt(v["k_r"] * m_r)
-    v["c_c"] = 2 * zeta * math.sqrt(v["k_c"] * m_c)
+    v["c_sp"] = 2 * zm * math.sqrt(k_sp_mean * m_eq_sp)
+    v["c_rp"] = 2 * zm * math.sqrt(k_rp_mean * m_eq_rp)
+    v["c_s"] = 2 * zeta * math.sqrt(k_sup * v["m_s"])
+    v["c_r"] = 2 * zeta * math.sqrt(k_sup * v["m_r"])
+    v["c_c"] = 2 * zeta * math.sqrt(k_sup * v["m_c"])
     v["c_rt"] = 2 * zeta * math.sqrt(v["k_rt"] * v["I_r"])
     v["c_pin"] = 2 * zeta * math.sqrt(v["k_pin"] * v["m_in"])
     v["c_bore"] = 2 * zeta * math.sqrt(v["k_bore"] * v["m_out"])
-    # drivetrain
-    ratio = 1 + g["Z_r"] / g["Z_s"]
-    omega_o_c = 70.0                              # outer race rel. carrier, rad/s (paper)
-    omega_c = omega_o_c * g["Z_p"] / g["Z_r"]     # |omega_p - omega_c| = Z_r/Z_p omega_c
+    ratio = 1 + zr / zs
+    omega_c = op["outer_race_speed"] * zp / zr   # |omega_p - omega_c| = (Z_r/Z_p) omega_c
     v["omega_ref"] = ratio * omega_c
-    v["T_load"] = 120.0
+    v["T_load"] = op["load_torque"]
     v["c_load"] = 0.0
     v["T_ff"] = v["T_load"] / ratio
-    v["I_m"] = 0.012
-    v["I_load"] = 0.25
-    v["k_in"] = 2.0e4
+    v["I_m"] = op.get("motor_inertia", 0.012)
+    v["I_load"] = op.get("load_inertia", 0.25)
+    v["k_in"] = op.get("input_shaft_stiffness", 2e4)
     v["c_in"] = 2 * 0.05 * math.sqrt(v["k_in"] * v["I_m"])
-    v["k_out"] = 8.0e4
+    v["k_out"] = op.get("output_shaft_stiffness", 8e4)
     v["c_out"] = 2 * 0.05 * math.sqrt(v["k_out"] * v["I_load"])
-    j_reflected = v["I_m"] + v["I_s"] + (v["I_load"] + v["I_c"]) / ratio ** 2
-    wn = 2 * math.pi * 5.0
-    v["k_reg"] = j_reflected * wn ** 2
-    v["c_reg"] = 2 * 0.7 * math.sqrt(v["k_reg"] * j_reflected)
+    j_refl = v["I_m"] + v["I_s"] + (v["I_load"] + v["I_c"]) / ratio ** 2
+    wn = 2 * math.pi * op.get("speed_loop_bandwidth", 5.0)
+    v["k_reg"] = j_refl * wn ** 2
+    v["c_reg"] = 2 * 0.7 * math.sqrt(v["k_reg"] * j_refl)
     v.update(equal_spacing(planets))
-    v["_eps_sp"], v["_eps_rp"], v["_k_single"] = eps_sp, eps_rp, k_single
+    if omega == "nominal":
+        v["Omega0"] = omega_c
+    return v, tables
+
+
+def default_values(planets: int = 3) -> dict:
+    """Parameter values of the default gearbox (SI), see :data:`DEFAULT_SOURCES`.
+
+    Also holds the constant mesh stiffnesses ``k_sp``, ``k_rp`` (means of the tables) for
+    ``mesh = "constant"`` variants; extra keys are ignored by :meth:`System.parameters`
+    users through :func:`model_values`.
+    """
+    v, tables = gearbox_values(DEFAULT_SPEC, planets)
+    v["k_sp"], v["k_rp"] = float(np.mean(tables[0])), float(np.mean(tables[1]))
     return v
 
 
 def default_tables(size: int = 256) -> list:
     """Mesh stiffness tables of the default gearbox, ``[k_sp_table, k_rp_table]``, N/m."""
-    v = default_values()
-    return [mesh_stiffness_table(size, v["_k_single"], v["_eps_sp"]),
-            mesh_stiffness_table(size, v["_k_single"], v["_eps_rp"])]
+    return gearbox_values(DEFAULT_SPEC, 3, size)[1]
 
 
 def model_values(system, values: dict) -> dict:

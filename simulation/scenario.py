@@ -1,0 +1,377 @@
+"""Scenario files (TOML): gearbox, bearing, faults, operating point, integration.
+
+A scenario is read with :mod:`tomllib` (never evaluated), checked key by key against
+:data:`SCHEMA`, merged over its ``base`` (``base = "default"`` names
+``scenarios/default.toml``, whose every value states its source), validated as a whole,
+and turned into model options and SI parameter values by :func:`to_model`.  Every
+problem raises :class:`ScenarioError` naming the key, the value and the rule, before
+any build or integration.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+from epicycle.model.faults import FAULT_KINDS
+from epicycle.model.hertz import CATALOGUE, BallBearingGeometry
+from epicycle.model.planetary import ModelOptions
+from epicycle.model.reference import bearing_geometry, gearbox_values
+
+SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
+INTEGRATORS = ("odeint", "LSODA", "BDF", "Radau")
+
+
+class ScenarioError(ValueError):
+    """A scenario value that breaks a rule; the message names key, value and rule."""
+
+
+_NUM = (int, float)
+SCHEMA = {
+    "scenario": {"name": str, "description": str},
+    "model": {"planets": int, "balls": int, "omega": str, "harmonics": int, "table_size": int,
+              "variant": str},
+    "gearbox": {"z_sun": int, "z_planet": int, "z_ring": int, "module": _NUM,
+                "pressure_angle": _NUM, "face_width": _NUM, "density": _NUM,
+                "mesh_damping_ratio": _NUM, "support_stiffness": _NUM,
+                "support_damping_ratio": _NUM, "ring_torsional_stiffness": _NUM,
+                "carrier_mass": _NUM, "carrier_inertia": _NUM},
+    "mesh": {"stiffness": str, "single_pair_stiffness": _NUM, "smoothing": _NUM,
+             "sun_planet": list, "ring_planet": list, "sun_ring_phase": _NUM},
+    "bearing": {"catalogue": str, "d_ball": _NUM, "d_pitch": _NUM, "n_balls": int,
+                "clearance": _NUM, "conformity": _NUM, "m_inner": _NUM, "m_outer": _NUM,
+                "m_sprung": _NUM, "sprung_frequency": _NUM, "sprung_damping_ratio": _NUM,
+                "k_pin": _NUM, "k_bore": _NUM, "cage0": _NUM},
+    "operating": {"outer_race_speed": _NUM, "load_torque": _NUM, "motor_inertia": _NUM,
+                  "load_inertia": _NUM, "input_shaft_stiffness": _NUM,
+                  "output_shaft_stiffness": _NUM, "speed_loop_bandwidth": _NUM},
+    "simulation": {"run_in": _NUM, "duration": _NUM, "fs": _NUM, "integrator": str,
+                   "rtol": _NUM, "chunk": _NUM, "max_step": _NUM},
+    "parameters": None,  # raw model parameters, SI
+}
+FAULT_KEYS = {
+    "waviness": {"kind": str, "planet": int, "amp0": _NUM, "amp": _NUM, "order": _NUM,
+                 "phase": _NUM, "ball": int},
+    "spall": {"kind": str, "planet": int, "depth": _NUM, "width": _NUM, "start": _NUM,
+              "taper": _NUM, "ball": int},
+}
+
+
+def _merge(base, over):
+    out = copy.deepcopy(base)
+    for k, v in over.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = _merge(out[k], v)
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+def _read(path: Path) -> dict:
+    if not path.is_file():
+        raise ScenarioError(f"scenario file {str(path)!r} does not exist")
+    try:
+        return tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: not valid TOML ({exc})") from None
+
+
+@dataclass
+class Scenario:
+    """A validated scenario (the merged TOML data) and its identity."""
+
+    data: dict
+    source: str
+
+    @property
+    def name(self) -> str:
+        return self.data["scenario"]["name"]
+
+    @property
+    def content_hash(self) -> str:
+        blob = json.dumps(self.data, sort_keys=True, default=float)
+        return hashlib.sha256(blob.encode()).hexdigest()
+
+    def to_toml(self) -> str:
+        return dumps_toml(self.data)
+
+    def with_overrides(self, **sections) -> Scenario:
+        return from_dict(_merge(self.data, sections), self.source)
+
+
+def load(path, base_dir: Path | None = None) -> Scenario:
+    """Read, merge over the base, and validate a scenario file."""
+    path = Path(path)
+    data = _read(path)
+    return from_dict(data, str(path), base_dir or SCENARIO_DIR)
+
+
+def from_dict(data: dict, source: str = "<dict>", base_dir: Path | None = None) -> Scenario:
+    data = copy.deepcopy(data)
+    base = data.pop("base", None)
+    if base is not None:
+        if not isinstance(base, str) or not base.isidentifier():
+            raise ScenarioError(f"{source}: base = {base!r} must name a file in scenarios/")
+        data = _merge(_read((base_dir or SCENARIO_DIR) / f"{base}.toml"), data)
+        data.pop("base", None)
+    validate(data, source)
+    return Scenario(data, source)
+
+
+def _type_ok(v, t):
+    if t is _NUM:
+        return isinstance(v, _NUM) and not isinstance(v, bool)
+    if t is int:
+        return isinstance(v, int) and not isinstance(v, bool)
+    return isinstance(v, t)
+
+
+def validate(data: dict, source: str = "<dict>") -> None:
+    """Check every key, type and rule; raise :class:`ScenarioError`."""
+    def err(key, value, rule):
+        raise ScenarioError(f"{source}: {key} = {value!r}: {rule}")
+
+    for sec in data:
+        if sec not in SCHEMA and sec != "faults":
+            err(f"[{sec}]", "...", f"unknown section (allowed: {sorted(SCHEMA) + ['faults']})")
+    for sec, keys in SCHEMA.items():
+        if sec not in data:
+            err(f"[{sec}]", None, "section missing (or set base = \"default\")")
+        if keys is None:
+            for k, v in data[sec].items():
+                if not _type_ok(v, _NUM) or not math.isfinite(v):
+                    err(f"{sec}.{k}", v, "must be a finite number (SI)")
+            continue
+        for k, v in data[sec].items():
+            if k not in keys:
+                err(f"{sec}.{k}", v, f"unknown key (allowed: {sorted(keys)})")
+            if not _type_ok(v, keys[k]):
+                err(f"{sec}.{k}", v, f"must be of type {getattr(keys[k], '__name__', 'number')}")
+            if keys[k] is _NUM and not math.isfinite(v):
+                err(f"{sec}.{k}", v, "must be finite")
+    required = {
+        "scenario": ["name"], "gearbox": ["z_sun", "z_planet", "z_ring", "module",
+                                          "pressure_angle", "face_width"],
+        "bearing": ["clearance"], "operating": ["outer_race_speed", "load_torque"],
+        "simulation": ["run_in", "duration", "fs", "integrator", "rtol"],
+        "mesh": ["stiffness"],
+    }
+    for sec, keys in required.items():
+        for k in keys:
+            if k not in data[sec]:
+                err(f"{sec}.{k}", None, "required value missing")
+    name = data["scenario"]["name"]
+    if not name.replace("-", "_").isidentifier():
+        err("scenario.name", name, "must be an identifier (letters, digits, '_', '-')")
+    g = data["gearbox"]
+    for k in ("module", "face_width", "pressure_angle"):
+        if not g[k] > 0:
+            err(f"gearbox.{k}", g[k], "must be > 0")
+    for k in ("z_sun", "z_planet", "z_ring"):
+        if g[k] < 8:
+            err(f"gearbox.{k}", g[k], "must be a tooth number >= 8")
+    if g["z_ring"] != g["z_sun"] + 2 * g["z_planet"]:
+        err("gearbox.z_ring", g["z_ring"], f"must equal z_sun + 2 z_planet = "
+            f"{g['z_sun'] + 2 * g['z_planet']} (concentric gears)")
+    planets = data["model"].get("planets", 3)
+    if planets < 1:
+        err("model.planets", planets, "must be >= 1")
+    if (g["z_sun"] + g["z_ring"]) % planets:
+        err("gearbox.z_sun + z_ring", g["z_sun"] + g["z_ring"], f"must be divisible by "
+            f"model.planets = {planets} for equally spaced planets")
+    for k in ("mesh_damping_ratio", "support_damping_ratio"):
+        if k in g and not 0 <= g[k] < 1:
+            err(f"gearbox.{k}", g[k], "must be in [0, 1)")
+    for sec in ("gearbox", "bearing", "operating"):
+        for k, v in data[sec].items():
+            if isinstance(v, _NUM) and not isinstance(v, bool) and v < 0:
+                err(f"{sec}.{k}", v, "must be >= 0")
+    m = data["mesh"]
+    if m["stiffness"] not in ("square-wave", "table", "constant"):
+        err("mesh.stiffness", m["stiffness"], "must be 'square-wave', 'table' or 'constant'")
+    if m["stiffness"] == "table":
+        for k in ("sun_planet", "ring_planet"):
+            tab = m.get(k)
+            if not tab or not all(_type_ok(x, _NUM) and math.isfinite(x) and x > 0 for x in tab):
+                err(f"mesh.{k}", tab, "a table of positive stiffness values (N/m) is required")
+            if len(tab) < 4:
+                err(f"mesh.{k}", f"{len(tab)} values", "needs at least 4 values")
+    b = data["bearing"]
+    if "catalogue" in b:
+        if b["catalogue"] not in CATALOGUE:
+            err("bearing.catalogue", b["catalogue"], f"unknown (known: {sorted(CATALOGUE)})")
+    elif not all(k in b for k in ("d_ball", "d_pitch", "n_balls")):
+        err("bearing", "...", "give catalogue or all of d_ball, d_pitch, n_balls")
+    geo = geometry(b)
+    try:
+        geo.check()
+    except ValueError as exc:
+        err("bearing", "geometry", str(exc))
+    op = data["operating"]
+    if not op["outer_race_speed"] > 0:
+        err("operating.outer_race_speed", op["outer_race_speed"], "must be > 0 rad/s")
+    s = data["simulation"]
+    for k in ("duration", "fs", "rtol"):
+        if not s[k] > 0:
+            err(f"simulation.{k}", s[k], "must be > 0")
+    if s["run_in"] < 0:
+        err("simulation.run_in", s["run_in"], "must be >= 0")
+    if s["integrator"] not in INTEGRATORS:
+        err("simulation.integrator", s["integrator"], f"must be one of {INTEGRATORS}")
+    if not 1e-12 <= s["rtol"] <= 1e-2:
+        err("simulation.rtol", s["rtol"], "must be in [1e-12, 1e-2]")
+    if s["duration"] * s["fs"] < 64:
+        err("simulation.duration * fs", s["duration"] * s["fs"], "must give >= 64 samples")
+    faults = data.get("faults", [])
+    if not isinstance(faults, list):
+        err("faults", faults, "must be an array of tables [[faults]]")
+    seen = set()
+    for i, f in enumerate(faults):
+        where = f"faults[{i}]"
+        kind = f.get("kind")
+        if kind not in FAULT_KINDS:
+            err(f"{where}.kind", kind, f"must be one of {FAULT_KINDS}")
+        family = kind.split("_")[1]
+        keys = FAULT_KEYS[family]
+        for k, v in f.items():
+            if k not in keys:
+                err(f"{where}.{k}", v, f"unknown key for {kind} (allowed: {sorted(keys)})")
+            if not _type_ok(v, keys[k]) or (keys[k] is _NUM and not math.isfinite(v)):
+                err(f"{where}.{k}", v, "must be a finite number" if keys[k] is _NUM else
+                    f"must be of type {keys[k].__name__}")
+        planet = f.get("planet", 1)
+        if not 1 <= planet <= planets:
+            err(f"{where}.planet", planet, f"must be in 1..{planets}")
+        if (kind, planet) in seen:
+            err(f"{where}", kind, f"a second {kind} on planet {planet}")
+        seen.add((kind, planet))
+        need = ("amp0", "amp", "order") if family == "waviness" else ("depth", "width")
+        for k in need:
+            if k not in f:
+                err(f"{where}.{k}", None, f"required for {kind}")
+        if family == "waviness":
+            if not (f["order"] >= 1 and float(f["order"]).is_integer()):
+                err(f"{where}.order", f["order"], "must be a whole number of lobes >= 1")
+            for k in ("amp0", "amp"):
+                if f[k] < 0:
+                    err(f"{where}.{k}", f[k], "must be >= 0")
+        else:
+            spacing = 2 * math.pi / geo.n_balls
+            width, depth = f["width"], f["depth"]
+            if not width > 0:
+                err(f"{where}.width", width, "must be > 0 rad")
+            loc = kind.split("_")[0]
+            if loc != "ball" and width >= spacing:
+                err(f"{where}.width", width, f"exceeds the ball spacing {spacing:.4g} rad")
+            if loc == "ball" and width >= math.pi:
+                err(f"{where}.width", width, "must be < pi rad of ball rotation")
+            radius = {"inner": (geo.d_pitch - geo.d_ball) / 2, "outer":
+                      (geo.d_pitch + geo.d_ball) / 2, "ball": geo.d_ball / 2}[loc]
+            chord, rb = width * radius, geo.d_ball / 2
+            limit = rb - math.sqrt(max(rb * rb - (chord / 2) ** 2, 0.0)) if chord < 2 * rb else rb
+            if not 0 <= depth <= limit:
+                err(f"{where}.depth", depth, f"is deeper than a ball can drop into a "
+                    f"{chord * 1e3:.3g} mm wide spall ({limit:.3g} m = r_b - sqrt(r_b^2 - (B/2)^2))")
+            taper = f.get("taper", 0.5)
+            if not 0 <= taper <= 1:
+                err(f"{where}.taper", taper, "must be in [0, 1]")
+        if "ball" in f and not 1 <= f["ball"] <= geo.n_balls:
+            err(f"{where}.ball", f["ball"], f"must be in 1..{geo.n_balls}")
+
+
+def geometry(b: dict) -> BallBearingGeometry:
+    try:
+        return bearing_geometry(b)
+    except (KeyError, ValueError, TypeError) as exc:
+        raise ScenarioError(f"bearing: {exc}") from None
+
+
+def options(sc: Scenario, variant: str | None = None) -> ModelOptions:
+    """Model options; ``variant = "all-faults"`` puts every fault kind on planet 1 (one
+    build serves every single-planet fault scenario; absent faults get zero amplitude)."""
+    d = sc.data
+    m = d["model"]
+    geo = geometry(d["bearing"])
+    variant = variant or m.get("variant", "minimal")
+    if variant == "all-faults":
+        planets_with = {f.get("planet", 1) for f in d.get("faults", [])} or {1}
+        faults = tuple((k, p) for p in sorted(planets_with) for k in FAULT_KINDS)
+    elif variant == "minimal":
+        faults = tuple((f["kind"], f.get("planet", 1)) for f in d.get("faults", []))
+    else:
+        raise ScenarioError(f"{sc.source}: model.variant = {variant!r} must be 'minimal' or "
+                            "'all-faults'")
+    return ModelOptions(planets=m.get("planets", 3), balls=geo.n_balls, omega=m.get("omega", "state"),
+                        mesh="constant" if d["mesh"]["stiffness"] == "constant" else "table",
+                        harmonics=m.get("harmonics", 1), table_size=m.get("table_size", 256),
+                        faults=faults)
+
+
+def to_model(sc: Scenario, opts: ModelOptions):
+    """SI parameter values and tables of the model described by ``opts``.
+
+    Returns
+    -------
+    values : dict
+    tables : list of ndarray
+    """
+    d = sc.data
+    v, tables = gearbox_values(d, opts.planets, opts.table_size, opts.mesh, opts.omega)
+    # faults: every fault term of the variant gets values; absent ones are switched off
+    given = {(f["kind"], f.get("planet", 1)): f for f in d.get("faults", [])}
+    for kind, planet in opts.faults:
+        pre = f"p{planet}_{kind}_"
+        f = given.get((kind, planet))
+        family, loc = kind.split("_")[1], kind.split("_")[0]
+        if family == "waviness":
+            v[pre + "amp0"] = f["amp0"] if f else 0.0
+            v[pre + "amp"] = f["amp"] if f else 0.0
+            v[pre + "order"] = float(f["order"]) if f else 1.0
+            for h in range(1, opts.harmonics + 1):
+                v[pre + f"phase{h}"] = f.get("phase", 0.0) if f else 0.0
+        else:
+            v[pre + "depth"] = f["depth"] if f else 0.0
+            v[pre + "width"] = f["width"] if f else 0.1
+            v[pre + "start"] = f.get("start", 0.0) if f else 0.0
+            v[pre + "taper"] = f.get("taper", 0.5) if f else 0.5
+        if loc == "ball":
+            wavy = f.get("ball", 1) if f else 0
+            for j in range(1, opts.balls + 1):
+                v[pre + f"mask{j}"] = 1.0 if j == wavy else 0.0
+    for k, val in d["parameters"].items():
+        v[k] = float(val)
+    return v, tables
+
+
+def dumps_toml(data: dict) -> str:
+    """Minimal TOML writer for scenario data (tables, arrays of tables, scalars, lists)."""
+    def val(x):
+        if isinstance(x, bool):
+            return "true" if x else "false"
+        if isinstance(x, str):
+            return json.dumps(x)
+        if isinstance(x, float):
+            return repr(x)
+        if isinstance(x, list):
+            return "[" + ", ".join(val(e) for e in x) + "]"
+        return str(x)
+
+    lines = []
+    for sec, body in data.items():
+        if sec == "faults":
+            continue
+        lines.append(f"[{sec}]")
+        for k, x in body.items():
+            lines.append(f"{k} = {val(x)}")
+        lines.append("")
+    for f in data.get("faults", []):
+        lines.append("[[faults]]")
+        for k, x in f.items():
+            lines.append(f"{k} = {val(x)}")
+        lines.append("")
+    return "\n".join(lines)
