@@ -19,7 +19,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 
 def _pyemd_default(n, q):
     from PyEMD import EMD
-
     from test_dsp_synthetic import gear_plus_bearing
     x, _ = gear_plus_bearing(np.random.default_rng(1), n=n)
     t0 = time.perf_counter()
@@ -39,8 +38,9 @@ def pyemd_default_time(n, limit=120.0):
 
 
 def main():
-    from epicycle.dsp import benchmark, emd
     from test_dsp_synthetic import FS, gear_plus_bearing
+
+    from epicycle.dsp import benchmark, emd
 
     rows = []
     for n in (100_000, 1_000_000):

@@ -8,6 +8,7 @@ recorded, marked ``complete = False`` with the time reached, and raises.
 from __future__ import annotations
 
 import time
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +21,12 @@ from .integrate import SimulationError, integrate, kinematic_state, likely_cause
 from .output import signals_from_states, write_result
 
 
+@lru_cache(maxsize=8)
+def _system(opts):
+    from epicycle.model import build as build_model
+    return build_model(opts)
+
+
 def prepare(sc: scn.Scenario, variant: str | None = None, build: bool = True):
     """Options, values, tables, the compiled model and the parameter vector.
 
@@ -27,11 +34,10 @@ def prepare(sc: scn.Scenario, variant: str | None = None, build: bool = True):
     order, masses ...) before the compiled model is built or loaded.
     """
     from epicycle.codegen.build import get_variant
-    from epicycle.model import build as build_model
 
     opts = scn.options(sc, variant)
     values, tables = scn.to_model(sc, opts)
-    system = build_model(opts)
+    system = _system(opts)
     known = system.parameters()
     unknown = sorted(set(sc.data["parameters"]) - set(known))
     if unknown:

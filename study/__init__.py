@@ -1,0 +1,1 @@
+"""The study: the paper's fault scenarios and the 49-combination extension, on Dask."""

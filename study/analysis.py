@@ -1,0 +1,104 @@
+"""Analysis of the study: envelope spectra, characteristic lines, coherence rankings.
+
+Each scenario's carrier IAS goes through the benchmark pipeline
+(:func:`epicycle.dsp.benchmark`: linear prediction, MED, EMD + IMF selection, Hilbert
+envelope).  For each combined fault, the coherence between its envelope signal and the
+envelope signal of each of its single faults is read at that single fault's
+characteristic lines (:func:`epicycle.dsp.fault_impact`); the counts above 0.65 and 0.85
+rank the single faults, and the ranking is compared, line by line, with the paper's
+statements (sec. 5).  Nothing here is tuned to agree with the paper.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from epicycle.dsp import benchmark, fault_impact
+from epicycle.dsp.bands import FaultSpec, band_metrics
+
+NPERSEG, NOVERLAP = 4096, 2048
+"""Coherence segments for the study's 2 s records: 4096 samples (0.41 s, 2.4 Hz bins at
+10 kHz) with 50 % overlap: 8 segments and a chance level near 0.4, below the 0.65
+threshold.  Shorter records (test runs) use :func:`segments`."""
+
+
+def segments(n: int) -> tuple[int, int]:
+    """Segment length and overlap for a record of ``n`` samples: 4096/2048, or for short
+    records the largest power of two giving at least 7 half-overlapping segments."""
+    if n >= 4 * NPERSEG:
+        return NPERSEG, NOVERLAP
+    seg = 1 << int(np.floor(np.log2(max(n / 4, 8))))
+    return seg, seg // 2
+
+PAPER_DOMINANT = {
+    "dcomb-io": ["outer"], "dcomb-ib": ["inner"], "dcomb-ob": ["outer"], "dcomb-iob": ["inner"],
+    "lcomb-io": ["outer"], "lcomb-ib": ["inner"], "lcomb-ob": ["outer"],
+    "lcomb-iob": ["inner", "outer"],
+}
+"""The paper's statement (sec. 5) of which single fault dominates each combined case
+(for lcomb-iob: inner and outer "have an equivalent impact")."""
+
+
+def fault_lines(kind: str, location: str, f: dict, harmonics: int = 4) -> FaultSpec:
+    """Characteristic lines of a fault (paper secs. 4.3.1-4.3.2), as a FaultSpec."""
+    if location == "inner":
+        return FaultSpec("inner", f["bpfi_c"], f["f_o_c"] if kind == "localized" else 0.0,
+                         harmonics, 1 if kind == "localized" else 0)
+    if location == "outer":
+        return FaultSpec("outer", f["bpfo_c"], f["f_o"], harmonics, 2)
+    return FaultSpec("ball", f["bsf2_c"], f["f_cg_c"], harmonics, 2)
+
+
+@dataclass
+class ScenarioAnalysis:
+    id: str
+    fs: float
+    pipeline: object
+    frequencies: dict
+    strongest_hz: list = field(default_factory=list)
+
+
+def analyse_scenario(path: Path, sid: str) -> ScenarioAnalysis:
+    with h5py.File(path, "r") as fh:
+        x = np.asarray(fh["signals/carrier_speed"])
+        fs = float(fh["signals"].attrs["fs"])
+        import json
+        freqs = json.loads(fh.attrs["frequencies"])
+    res = benchmark(x - x.mean(), fs=fs, band="emd")
+    f, a = res.frequencies, res.spectrum
+    band = (f > 2) & (f < 0.8 * freqs["f_mesh"])  # bearing lines, below the gear mesh
+    top = np.argsort(a[band])[-5:][::-1]
+    return ScenarioAnalysis(sid, fs, res, freqs, [float(f[band][i]) for i in top])
+
+
+def line_check(sa: ScenarioAnalysis, spec: FaultSpec):
+    """Band metrics of the fault's central lines in the scenario's envelope spectrum."""
+    return band_metrics(sa.pipeline.frequencies, sa.pipeline.spectrum, spec, tolerance=0.0)
+
+
+def impact(combined: ScenarioAnalysis, singles: dict, kinds: dict):
+    """Fault-impact ranking of a combined case against its single faults."""
+    f = combined.frequencies
+    positions = {}
+    sig = {}
+    for loc, sa in singles.items():
+        spec = fault_lines(kinds[loc], loc, f)
+        positions[loc] = [c for _, _, c in spec.lines() if c < 0.45 * combined.fs]
+        sig[loc] = sa.pipeline.envelope
+    seg, ov = segments(combined.pipeline.envelope.size)
+    return fault_impact(combined.pipeline.envelope, sig, positions, fs=combined.fs,
+                        nperseg=seg, noverlap=ov)
+
+
+def agreement(sid: str, order: list) -> str:
+    """'agrees' / 'disagrees' with the paper's dominant fault, or '-' if none stated."""
+    want = PAPER_DOMINANT.get(sid)
+    if want is None:
+        return "-"
+    if len(want) == 1:
+        return "agrees" if order[0] == want[0] else "disagrees"
+    return "agrees" if set(order[:len(want)]) == set(want) else "disagrees"

@@ -1,0 +1,148 @@
+"""Running the study's scenarios as tasks on Dask distributed.
+
+* Default: a :class:`distributed.LocalCluster` on this machine (``workers`` processes,
+  one thread each); ``scheduler="tcp://host:port"`` runs the same tasks on an existing
+  cluster unchanged.
+* The generated code is built once, in the client, before any task starts; a worker
+  that does not find it (a remote cluster without the shared folder) builds it itself,
+  and concurrent builds cannot collide (the variant folder appears by an atomic rename).
+* Each task writes one HDF5 file atomically (temporary file, then rename) and returns
+  a small record; the manifest (``manifest.json``) is rewritten atomically after every
+  completion.  A result whose file exists, is complete and carries the scenario's
+  content hash is skipped, so an interrupted study resumes where it stopped.
+* A worker that dies mid-task has its task rescheduled by the scheduler (Dask's
+  ``allowed-failures``), and an exception is retried (``retries``); a task is idempotent
+  (same file, same content), so nothing is lost or duplicated.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+
+from epicycle.simulation import scenario as scn
+
+
+def result_is_valid(path: Path, content_hash: str) -> bool:
+    """True if ``path`` is a complete result of the scenario with ``content_hash``."""
+    if not path.is_file():
+        return False
+    try:
+        import h5py
+        with h5py.File(path, "r") as fh:
+            return bool(fh.attrs.get("complete", False)) and \
+                fh.attrs.get("scenario_hash", "") == content_hash
+    except OSError:
+        return False
+
+
+def run_task(sid: str, data: dict, out_dir: str, content_hash: str) -> dict:
+    """One scenario (runs on a worker).  Idempotent: returns early on a valid result."""
+    from epicycle.simulation.run import simulate
+
+    path = Path(out_dir) / f"{sid}.h5"
+    if result_is_valid(path, content_hash):
+        return {"id": sid, "status": "complete", "file": path.name, "hash": content_hash,
+                "skipped": True, "pid": os.getpid()}
+    sc = scn.from_dict(data, f"study:{sid}")
+    if sc.content_hash != content_hash:
+        raise RuntimeError(f"{sid}: scenario hash changed in transit")
+    t0 = time.perf_counter()
+    simulate(sc, path, progress=False)
+    return {"id": sid, "status": "complete", "file": path.name, "hash": content_hash,
+            "skipped": False, "wall_s": time.perf_counter() - t0, "pid": os.getpid()}
+
+
+def _write_manifest(out_dir: Path, manifest: dict) -> None:
+    tmp = out_dir / f".manifest.json.tmp-{os.getpid()}"
+    tmp.write_text(json.dumps(manifest, indent=1, sort_keys=True))
+    os.replace(tmp, out_dir / "manifest.json")
+
+
+def prebuild(scenarios) -> list[str]:
+    """Build (or load) every variant the scenarios need, once, in this process."""
+    from epicycle.codegen.build import get_variant
+    seen, names = set(), []
+    for _, sc in scenarios:
+        opts = scn.options(sc)
+        if opts in seen:
+            continue
+        seen.add(opts)
+        names.append(get_variant(opts).meta["module"])
+    return names
+
+
+def run_study(scenarios, out_dir, *, workers: int = 2, scheduler: str | None = None,
+              progress: bool = True, retries: int = 2, on_result=None) -> dict:
+    """Run ``scenarios`` (``[(description, Scenario)]``); returns the manifest.
+
+    Parameters
+    ----------
+    on_result : callable, optional
+        Called with each task record as it completes (tests use it to kill a worker).
+    """
+    from distributed import Client, LocalCluster, as_completed
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    for d, sc in scenarios:  # validate everything before any work
+        prepare_check(sc)
+    prebuild(scenarios)
+    manifest_path = out_dir / "manifest.json"
+    manifest = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
+    todo = []
+    for d, sc in scenarios:
+        h = sc.content_hash
+        entry = {"hash": h, "file": f"{d['id']}.h5", "group": d["group"]}
+        if result_is_valid(out_dir / f"{d['id']}.h5", h):
+            manifest[d["id"]] = {**manifest.get(d["id"], {}), **entry, "status": "complete"}
+        else:
+            manifest[d["id"]] = {**entry, "status": "pending"}
+            todo.append((d["id"], sc))
+    _write_manifest(out_dir, manifest)
+    if not todo:
+        return manifest
+    cluster = None
+    if scheduler:
+        client = Client(scheduler)
+    else:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=40)
+        client = Client(cluster)
+    bar = None
+    try:
+        futures = {client.submit(run_task, sid, sc.data, str(out_dir), sc.content_hash,
+                                 key=f"epicycle-{sid}-{sc.content_hash[:12]}", retries=retries,
+                                 pure=False): sid for sid, sc in todo}
+        if progress:
+            from tqdm import tqdm
+            bar = tqdm(total=len(scenarios), initial=len(scenarios) - len(todo),
+                       unit="scenario", desc="study")
+        for fut in as_completed(futures):
+            sid = futures[fut]
+            try:
+                rec = fut.result()
+                manifest[sid].update(status="complete", wall_s=rec.get("wall_s"))
+            except Exception as exc:  # noqa: BLE001 - a failed scenario is recorded, not fatal
+                manifest[sid].update(status="failed", message=str(exc)[:2000])
+                rec = {"id": sid, "status": "failed", "message": str(exc)}
+            _write_manifest(out_dir, manifest)
+            if bar is not None:
+                bar.update(1)
+            if on_result is not None:
+                on_result(rec, client)
+    finally:
+        if bar is not None:
+            bar.close()
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return manifest
+
+
+def prepare_check(sc) -> None:
+    """Validate a scenario's numbers against the model before any work."""
+    from epicycle.simulation.run import prepare
+    prepare(sc, build=False)

@@ -1,0 +1,116 @@
+"""The study's scenarios, generated from a compact description.
+
+The paper's set (24 with the healthy case):
+
+* healthy;
+* single distributed faults on the inner race, outer race and ball, waviness orders 4,
+  8, 14 and 20, ``Pi_0 = 1 um``, ``Pi_p = 8 um`` (sec. 4.3.1);
+* single localized faults on the inner race, outer race and ball (sec. 4.3.2);
+* the 4 combined distributed cases (``Pi_0 = 0``, ``Pi_p = 8 um``, order 20, sec. 4.3.3)
+  and the 4 combined localized cases (sec. 4.3.4).
+
+Beyond the paper (``--full``): the 49 distributed x localized combinations of its
+Fig. 17, every non-empty set of distributed faults with every non-empty set of
+localized faults.
+
+Each scenario has a stable id (``dist-inner-o14``, ``loc-outer``, ``dcomb-io``,
+``lcomb-iob``, ``mix-d_io-l_b``) and a content hash of its merged data.  Spall sizes,
+which the paper does not give, are documented in :data:`SPALL`.
+"""
+
+from __future__ import annotations
+
+from itertools import combinations
+
+from epicycle.simulation import scenario as scn
+
+LOCATIONS = ("inner", "outer", "ball")
+SHORT = {"inner": "i", "outer": "o", "ball": "b"}
+ORDERS = (4, 8, 14, 20)
+WAVINESS_SINGLE = {"amp0": 1e-6, "amp": 8e-6}      # paper sec. 4.2
+WAVINESS_COMBINED = {"amp0": 0.0, "amp": 8e-6, "order": 20}  # paper sec. 4.3.3 / 5
+SPALL = {
+    "inner": {"depth": 10e-6, "width": 0.05, "start": 0.5, "taper": 0.5},
+    "outer": {"depth": 10e-6, "width": 0.05, "start": 0.0, "taper": 0.5},
+    "ball": {"depth": 10e-6, "width": 0.3, "start": 0.0, "taper": 0.5, "ball": 1},
+}
+"""Spalls (not given by the paper): 0.05 rad wide on the races (0.64 mm on the inner,
+1.04 mm on the outer race), 0.3 rad of ball rotation (1.2 mm) on ball 1, all 10 um deep
+(within what a 7.9 mm ball can drop into), Tukey taper 0.5.  The inner-race spall starts
+at 0.5 rad, inside the load zone of planet 1's bearing."""
+
+
+def _waviness(loc, **kw):
+    f = {"kind": f"{loc}_waviness", "planet": 1, **kw}
+    if loc == "ball":
+        f["ball"] = 1
+    return f
+
+
+def _spall(loc):
+    return {"kind": f"{loc}_spall", "planet": 1, **SPALL[loc]}
+
+
+def _subsets():
+    return [c for r in (1, 2, 3) for c in combinations(LOCATIONS, r)]
+
+
+def _tag(locs):
+    return "".join(SHORT[x] for x in locs)
+
+
+def describe(full: bool = False) -> list[dict]:
+    """The compact description: ``[{id, group, faults, singles}]``.
+
+    ``singles`` lists, for a combined case, the ids of the single-fault scenarios it is
+    compared with (coherence, sec. 4.3).
+    """
+    out = [{"id": "healthy", "group": "healthy", "faults": [], "singles": []}]
+    for loc in LOCATIONS:
+        for order in ORDERS:
+            out.append({"id": f"dist-{loc}-o{order}", "group": "distributed",
+                        "faults": [_waviness(loc, order=order, **WAVINESS_SINGLE)],
+                        "singles": [], "location": loc, "order": order})
+    for loc in LOCATIONS:
+        out.append({"id": f"loc-{loc}", "group": "localized", "faults": [_spall(loc)],
+                    "singles": [], "location": loc})
+    for locs in _subsets():
+        if len(locs) < 2:
+            continue
+        out.append({"id": f"dcomb-{_tag(locs)}", "group": "combined distributed",
+                    "faults": [_waviness(x, **WAVINESS_COMBINED) for x in locs],
+                    "singles": [f"dist-{x}-o20" for x in locs], "locations": list(locs)})
+    for locs in _subsets():
+        if len(locs) < 2:
+            continue
+        out.append({"id": f"lcomb-{_tag(locs)}", "group": "combined localized",
+                    "faults": [_spall(x) for x in locs],
+                    "singles": [f"loc-{x}" for x in locs], "locations": list(locs)})
+    if full:
+        for d in _subsets():
+            for loc in _subsets():
+                out.append({"id": f"mix-d_{_tag(d)}-l_{_tag(loc)}", "group": "distributed x localized",
+                            "faults": [_waviness(x, **WAVINESS_COMBINED) for x in d]
+                            + [_spall(x) for x in loc],
+                            "singles": [f"dist-{x}-o20" for x in d] + [f"loc-{x}" for x in loc],
+                            "distributed": list(d), "localized": list(loc)})
+    return out
+
+
+def build_scenarios(full: bool = False, *, duration: float | None = None,
+                    run_in: float | None = None) -> list[tuple[dict, scn.Scenario]]:
+    """``[(description, Scenario)]``, every scenario merged over ``scenarios/default.toml``."""
+    out = []
+    for d in describe(full):
+        sim = {}
+        if duration is not None:
+            sim["duration"] = duration
+        if run_in is not None:
+            sim["run_in"] = run_in
+        data = {"base": "default", "scenario": {"name": d["id"].replace("-", "_"),
+                                                "description": d["group"]},
+                "model": {"variant": "all-faults"}, "faults": d["faults"]}
+        if sim:
+            data["simulation"] = sim
+        out.append((d, scn.from_dict(data, f"study:{d['id']}")))
+    return out

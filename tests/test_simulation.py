@@ -1,0 +1,206 @@
+"""Simulation stage: kinematics, steady state, short runs of every fault kind, outputs,
+validation before work, and failures that keep their partial results."""
+
+import json
+import math
+from dataclasses import replace
+
+import h5py
+import numpy as np
+import pytest
+
+from epicycle.kinematics import fixed_axis_factors, planetary_frequencies
+from epicycle.simulation import scenario as scn
+from epicycle.simulation.integrate import SimulationError, integrate, kinematic_state
+from epicycle.simulation.output import read_attrs
+from epicycle.simulation.run import frequencies, prepare, simulate
+
+from conftest import ROOT
+
+DEFAULT = ROOT / "scenarios" / "default.toml"
+
+
+def short(sc, **sim):
+    return sc.with_overrides(simulation={"run_in": 0.1, "duration": 0.1, **sim})
+
+
+def test_cwru_fixed_axis_factors_to_four_digits():
+    f = fixed_axis_factors(0.3126, 1.537, 9)
+    # shared/data/cwru/README.md: BPFI 5.4152, BPFO 3.5848, FTF 0.39828, BSF 2.357
+    assert round(f.bpfi, 4) == 5.4152
+    assert round(f.bpfo, 4) == 3.5848
+    assert abs(f.cage - 0.39828) < 5e-5
+    assert round(f.ball_spin, 3) == 2.357
+
+
+def test_planetary_frequencies_follow_eqs_29_to_34():
+    f = planetary_frequencies(4.0, 87, 33, 7.938e-3, 33.5e-3, 8)
+    g = 7.938 / 33.5
+    f_o = 87 / 33 * 4.0
+    assert f.f_o_c == pytest.approx(f_o)
+    assert f.f_cg_c == pytest.approx(0.5 * (1 + g) * f_o)
+    assert f.bpfi_c == pytest.approx(8 * f.f_cg_c)            # note 6: n_b f_cg^c
+    assert f.bpfo_c == pytest.approx(8 * (f.f_o_c - f.f_cg_c))  # note 6
+    assert f.bsf2_c == pytest.approx(33.5 / 7.938 * (1 - g * g) * f_o)
+    assert f.f_mesh == pytest.approx(87 * 4.0)
+    assert f.f_o == pytest.approx(abs(1 - 87 / 33) * 4.0)
+
+
+@pytest.fixture(scope="module")
+def healthy_run(tmp_path_factory):
+    path = tmp_path_factory.mktemp("sim") / "healthy.h5"
+    sc = short(scn.load(DEFAULT))
+    simulate(sc, path, progress=False, save_state=True)
+    return sc, path
+
+
+def test_steady_speed_ratio_and_load_sharing(healthy_run):
+    sc, path = healthy_run
+    g = sc.data["gearbox"]
+    with h5py.File(path, "r") as fh:
+        names = json.loads(fh["state"].attrs["names"])
+        state = fh["state"][...]
+        sun_mesh = fh["signals/mesh_force_sun"][...]
+    w_in = state[:, names.index("u_th_motor")].mean()
+    w_c = state[:, names.index("u_th_carrier")].mean()
+    assert w_in / w_c == pytest.approx(1 + g["z_ring"] / g["z_sun"], rel=1e-3)
+    share = sun_mesh.mean(axis=0)
+    assert np.max(np.abs(share / share.mean() - 1)) < 0.01
+    # the mean sun mesh force carries the load torque: T_s = T_load / ratio over 3 planets
+    v, _ = scn.to_model(sc, scn.options(sc))
+    assert share.mean() == pytest.approx(v["T_ff"] / (3 * v["rb_s"]), rel=0.01)
+
+
+def test_carrier_frame_frequencies_match_the_simulated_speeds(healthy_run):
+    sc, path = healthy_run
+    with h5py.File(path, "r") as fh:
+        names = json.loads(fh["state"].attrs["names"])
+        state = fh["state"][...]
+    w_c = state[:, names.index("u_th_carrier")].mean()
+    w_p = state[:, names.index("u_th_planet1")].mean()
+    f = frequencies(sc)
+    assert f["f_c"] == pytest.approx(w_c / (2 * math.pi), rel=1e-3)
+    assert f["f_o_c"] == pytest.approx(abs(w_p - w_c) / (2 * math.pi), rel=1e-3)
+
+
+def test_result_file_attributes(healthy_run):
+    sc, path = healthy_run
+    a = read_attrs(path)
+    for key in ("scenario_toml", "scenario_hash", "model_hash", "package_version", "integrator",
+                "complete", "fs", "frequencies", "equilibrium"):
+        assert key in a, key
+    assert a["complete"] and a["scenario_hash"] == sc.content_hash
+    assert a["equilibrium"]["max_abs_acceleration"] < 1e-3
+    with h5py.File(path, "r") as fh:
+        assert fh["signals/carrier_speed"].attrs["unit"] == "rad/s"
+        assert fh["signals/bearing_contact_force"].shape[1:] == (3, 8)
+        assert fh["time"].shape[0] == round(0.1 * a["fs"])
+
+
+FAULTS = {
+    "inner_waviness": {"amp0": 1e-6, "amp": 8e-6, "order": 14},
+    "outer_waviness": {"amp0": 1e-6, "amp": 8e-6, "order": 8},
+    "ball_waviness": {"amp0": 1e-6, "amp": 8e-6, "order": 20, "ball": 1},
+    "inner_spall": {"depth": 10e-6, "width": 0.05, "taper": 0.5},
+    "outer_spall": {"depth": 20e-6, "width": 0.05, "taper": 0.5},
+    "ball_spall": {"depth": 20e-6, "width": 0.3, "taper": 0.5, "ball": 1},
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", list(FAULTS))
+def test_short_run_of_each_fault_kind(kind, tmp_path):
+    data = {"base": "default", "scenario": {"name": kind},
+            "faults": [{"kind": kind, "planet": 1, **FAULTS[kind]}]}
+    sc = short(scn.from_dict(data), duration=0.05)
+    path = simulate(sc, tmp_path / f"{kind}.h5", progress=False, variant="all-faults")
+    with h5py.File(path, "r") as fh:
+        assert fh.attrs["complete"]
+        assert np.all(np.isfinite(fh["signals/carrier_speed"][...]))
+        assert np.all(fh["signals/bearing_contact_force"][...] >= 0)
+
+
+def _bad(**change):
+    data = {"base": "default", "scenario": {"name": "bad"}}
+    for k, v in change.items():
+        sec, key = k.split("__")
+        if sec == "faults":
+            data["faults"] = [v]
+        else:
+            data.setdefault(sec, {})[key] = v
+    return data
+
+
+@pytest.mark.parametrize("change,match", [
+    ({"gearbox__z_ring": 88}, r"gearbox.z_ring = 88: must equal z_sun \+ 2 z_planet = 87"),
+    ({"simulation__fs": -1.0}, r"simulation.fs = -1.0: must be > 0"),
+    ({"operating__load_torque": float("nan")}, r"operating.load_torque = nan: must be finite"),
+    ({"bearing__clearance": -1e-6}, r"bearing.clearance = -1e-06: must be >= 0"),
+    ({"faults__x": {"kind": "inner_waviness", "amp0": 0.0, "amp": 1e-6, "order": 7.5}},
+     r"faults\[0\].order = 7.5: must be a whole number"),
+    ({"faults__x": {"kind": "outer_spall", "depth": 5e-4, "width": 0.05}},
+     r"faults\[0\].depth = 0.0005: is deeper than a ball can drop into"),
+    ({"faults__x": {"kind": "inner_spall", "depth": 1e-6, "width": 1.0}},
+     r"faults\[0\].width = 1.0: exceeds the ball spacing 0.7854 rad"),
+    ({"gearbox__teeth": 3}, r"gearbox.teeth = 3: unknown key"),
+    ({"simulation__integrator": "Euler"}, r"simulation.integrator = 'Euler'"),
+])
+def test_bad_scenarios_fail_before_any_work(change, match, monkeypatch):
+    import epicycle.codegen.build as b
+
+    def no_build(*a, **k):
+        raise AssertionError("built before validation")
+
+    monkeypatch.setattr(b, "get_variant", no_build)
+    with pytest.raises(scn.ScenarioError, match=match):
+        sc = scn.from_dict(_bad(**change))
+        prepare(sc)
+
+
+def test_missing_value_without_base_names_the_key():
+    data = scn._read(DEFAULT)
+    del data["gearbox"]["module"]
+    with pytest.raises(scn.ScenarioError, match="gearbox.module = None: required value missing"):
+        scn.from_dict(data)
+
+
+def test_default_scenario_file_matches_the_reference_module():
+    from epicycle.model.reference import DEFAULT_SPEC
+    data = scn._read(DEFAULT)
+    for sec, body in DEFAULT_SPEC.items():
+        for k, v in body.items():
+            assert data[sec][k] == pytest.approx(v) if isinstance(v, float) else data[sec][k] == v, \
+                (sec, k)
+
+
+class _Exploding:
+    """A compiled model whose rhs turns non-finite after t_bad (to test failure handling)."""
+
+    def __init__(self, model, t_bad):
+        self._m, self.t_bad = model, t_bad
+
+    def __getattr__(self, name):
+        return getattr(self._m, name)
+
+    def rhs(self, t, y, p):
+        out = self._m.rhs(t, y, p)
+        if t > self.t_bad:
+            out[:] = np.nan
+        return out
+
+
+def test_failure_keeps_what_was_recorded(tmp_path, monkeypatch):
+    import epicycle.codegen.build as b
+    real = b.get_variant
+    monkeypatch.setattr(b, "get_variant", lambda *a, **k: _Exploding(real(*a, **k), 0.13))
+    sc = short(scn.load(DEFAULT), chunk=0.01)
+    path = tmp_path / "fail.h5"
+    with pytest.raises(SimulationError, match=r"t = 0.1[23]") as err:
+        simulate(sc, path, progress=False)
+    assert "recorded up to there" in str(err.value)
+    a = read_attrs(path)
+    assert a["complete"] is False or a["complete"] == np.False_
+    assert 0.1 <= a["t_reached"] < 0.14
+    with h5py.File(path, "r") as fh:
+        n = fh["time"].shape[0]
+    assert 0 < n < round(0.1 * a["fs"])
