@@ -26,8 +26,7 @@ def per_call(fn, number):
 def main(sim_time=0.2):
     from epicycle.model import build
     from epicycle.simulation import scenario as scn
-    from epicycle.simulation.integrate import INTEGRATORS, integrate, kinematic_state, \
-        static_equilibrium
+    from epicycle.simulation.integrate import INTEGRATORS, integrate, kinematic_state, static_equilibrium
     from epicycle.simulation.run import prepare
 
     base = scn.load(ROOT / "scenarios" / "default.toml")

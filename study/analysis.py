@@ -1,9 +1,17 @@
 """Analysis of the study: envelope spectra, characteristic lines, coherence rankings.
 
-Each scenario's carrier IAS goes through the benchmark pipeline
-(:func:`epicycle.dsp.benchmark`: linear prediction, MED, EMD + IMF selection, Hilbert
-envelope).  For each combined fault, the coherence between its envelope signal and the
-envelope signal of each of its single faults is read at that single fault's
+Each scenario's carrier IAS goes through :func:`epicycle.dsp.benchmark` with the steps
+of :data:`STUDY_PIPELINE`.  The paper's full pipeline (linear prediction, MED, EMD + IMF
+selection, Hilbert envelope) is drawn for one case (Fig. 4), but it is not the default
+here, for a measured reason: on the noise-free simulated IAS the linear-prediction
+residual is dominated, in every scenario including the healthy one, by the 73.5 Hz
+beat between the gear-mesh tone (367.6 Hz) and the carrier-load torsional mode (294 Hz),
+which hides the bearing lines; the Hilbert envelope of the IAS itself shows them (measured on
+1 s runs: LP+MED+EMD puts 73-74 Hz first in 6 of 8 cases; the plain envelope puts
+k n_b f_cg^c first for inner waviness, f_o^c/BPFO^c for the outer spall, 2 f_b^c and its
+cage sidebands for the ball spall; see the closing note of the study issue).
+
+For each combined fault, the coherence between its envelope signal and the envelope signal of each of its single faults is read at that single fault's
 characteristic lines (:func:`epicycle.dsp.fault_impact`); the counts above 0.65 and 0.85
 rank the single faults, and the ranking is compared, line by line, with the paper's
 statements (sec. 5).  Nothing here is tuned to agree with the paper.
@@ -19,6 +27,11 @@ import numpy as np
 
 from epicycle.dsp import benchmark, fault_impact
 from epicycle.dsp.bands import FaultSpec, band_metrics
+
+STUDY_PIPELINE = {"lp": False, "med": False, "band": None}
+"""Pipeline steps used for the study's spectra and coherence (see the module docstring)."""
+
+PAPER_PIPELINE = {"lp": True, "med": True, "band": "emd"}
 
 NPERSEG, NOVERLAP = 4096, 2048
 """Coherence segments for the study's 2 s records: 4096 samples (0.41 s, 2.4 Hz bins at
@@ -62,13 +75,13 @@ class ScenarioAnalysis:
     strongest_hz: list = field(default_factory=list)
 
 
-def analyse_scenario(path: Path, sid: str) -> ScenarioAnalysis:
+def analyse_scenario(path: Path, sid: str, pipeline: dict | None = None) -> ScenarioAnalysis:
     with h5py.File(path, "r") as fh:
         x = np.asarray(fh["signals/carrier_speed"])
         fs = float(fh["signals"].attrs["fs"])
         import json
         freqs = json.loads(fh.attrs["frequencies"])
-    res = benchmark(x - x.mean(), fs=fs, band="emd")
+    res = benchmark(x - x.mean(), fs=fs, **(STUDY_PIPELINE if pipeline is None else pipeline))
     f, a = res.frequencies, res.spectrum
     band = (f > 2) & (f < 0.8 * freqs["f_mesh"])  # bearing lines, below the gear mesh
     top = np.argsort(a[band])[-5:][::-1]

@@ -36,7 +36,6 @@ def write_report(descs, results_dir, report_dir, *, timings=None, scenario_data=
     results_dir, report_dir = Path(results_dir), Path(report_dir)
     figs = report_dir / "figures"
     figs.mkdir(parents=True, exist_ok=True)
-    by_id = {d["id"]: d for d in descs}
     sa = {}
     t0 = time.perf_counter()
     for d in descs:
@@ -68,9 +67,18 @@ def write_report(descs, results_dir, report_dir, *, timings=None, scenario_data=
                "as in `study/scenarios.py` (`SPALL`).", ""]
     # Fig. 4
     if "dist-inner-o14" in sa:
-        plot_pipeline(sa["dist-inner-o14"].pipeline, figs / "fig04_pipeline.png", max_time_s=0.5)
-        md += ["## Fig. 4: the pipeline on the inner-race waviness, order 14", "",
-               _img("fig04_pipeline.png", "Stages of the benchmark pipeline (carrier IAS)")]
+        full = an.analyse_scenario(results_dir / "dist-inner-o14.h5", "dist-inner-o14",
+                                   an.PAPER_PIPELINE)
+        plot_pipeline(full.pipeline, figs / "fig04_pipeline.png", max_time_s=0.5)
+        md += ["## Fig. 4: the paper's pipeline on the inner-race waviness, order 14", "",
+               _img("fig04_pipeline.png", "Stages of the benchmark pipeline (carrier IAS): "
+                    "linear prediction, MED, EMD/IMF, envelope"),
+               f"Strongest envelope lines with the full pipeline: "
+               f"{', '.join(f'{x:.1f}' for x in full.strongest_hz[:3])} Hz; with the study's "
+               f"steps ({an.STUDY_PIPELINE}): "
+               f"{', '.join(f'{x:.1f}' for x in sa['dist-inner-o14'].strongest_hz[:3])} Hz.  "
+               "The spectra and coherences below use the study's steps (reason in "
+               "`study/analysis.py`).", ""]
     # Figs. 5-7
     names = {"inner": "inner race", "outer": "outer race", "ball": "ball"}
     checks = []

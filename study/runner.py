@@ -87,7 +87,7 @@ def run_study(scenarios, out_dir, *, workers: int = 2, scheduler: str | None = N
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    for d, sc in scenarios:  # validate everything before any work
+    for _, sc in scenarios:  # validate everything before any work
         prepare_check(sc)
     prebuild(scenarios)
     manifest_path = out_dir / "manifest.json"

@@ -30,14 +30,16 @@ ORDERS = (4, 8, 14, 20)
 WAVINESS_SINGLE = {"amp0": 1e-6, "amp": 8e-6}      # paper sec. 4.2
 WAVINESS_COMBINED = {"amp0": 0.0, "amp": 8e-6, "order": 20}  # paper sec. 4.3.3 / 5
 SPALL = {
-    "inner": {"depth": 10e-6, "width": 0.05, "start": 0.5, "taper": 0.5},
+    "inner": {"depth": 10e-6, "width": 0.05, "start": 4.6874, "taper": 0.5},
     "outer": {"depth": 10e-6, "width": 0.05, "start": 0.0, "taper": 0.5},
     "ball": {"depth": 10e-6, "width": 0.3, "start": 0.0, "taper": 0.5, "ball": 1},
 }
 """Spalls (not given by the paper): 0.05 rad wide on the races (0.64 mm on the inner,
 1.04 mm on the outer race), 0.3 rad of ball rotation (1.2 mm) on ball 1, all 10 um deep
-(within what a 7.9 mm ball can drop into), Tukey taper 0.5.  The inner-race spall starts
-at 0.5 rad, inside the load zone of planet 1's bearing."""
+(within what a 7.9 mm ball can drop into), Tukey taper 0.5.  The inner race does not
+turn in the carrier frame, so its spall is placed in the load zone: the mesh forces push
+the planet forward, so the balls at ``phi = -pi/2`` (3 pi/2) carry the load; the spall
+spans 3 pi/2 -/+ 0.025 rad (a stationary defect outside the load zone gives no signal)."""
 
 
 def _waviness(loc, **kw):

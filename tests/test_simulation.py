@@ -3,19 +3,17 @@ validation before work, and failures that keep their partial results."""
 
 import json
 import math
-from dataclasses import replace
 
 import h5py
 import numpy as np
 import pytest
+from conftest import ROOT
 
 from epicycle.kinematics import fixed_axis_factors, planetary_frequencies
 from epicycle.simulation import scenario as scn
-from epicycle.simulation.integrate import SimulationError, integrate, kinematic_state
+from epicycle.simulation.integrate import SimulationError
 from epicycle.simulation.output import read_attrs
 from epicycle.simulation.run import frequencies, prepare, simulate
-
-from conftest import ROOT
 
 DEFAULT = ROOT / "scenarios" / "default.toml"
 
