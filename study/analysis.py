@@ -13,7 +13,8 @@ cage sidebands for the ball spall; see the closing note of the study issue).
 
 For each combined fault, the coherence between its envelope signal and the envelope
 signal of each of its single faults is read at that single fault's characteristic lines
-(:func:`epicycle.dsp.fault_impact`); the counts above 0.65 and 0.85 rank the single faults, and the ranking is compared, line by line, with the paper's
+(:func:`epicycle.dsp.fault_impact`); the counts above 0.65 and 0.85 rank the single
+faults, and the ranking is compared, line by line, with the paper's
 statements (sec. 5).  Nothing here is tuned to agree with the paper.
 """
 
