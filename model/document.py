@@ -52,18 +52,31 @@ def _plain(system, expr):
     rep = {}
     for c in system.coordinates():
         q = c.symbol
-        name = _tex_name(c.name)
-        rep[q.diff(t, 2)] = sp.Symbol(rf"\ddot{{{name}}}")
-        rep[q.diff(t)] = sp.Symbol(rf"\dot{{{name}}}")
+        rep[q.diff(t, 2)] = sp.Symbol(_tex_name(c.name, r"\ddot"))
+        rep[q.diff(t)] = sp.Symbol(_tex_name(c.name, r"\dot"))
     e = expr.xreplace(rep)
     rep0 = {c.symbol: sp.Symbol(_tex_name(c.name)) for c in system.coordinates()}
     return e.xreplace(rep0)
 
 
-def _tex_name(name):
+def _tex_name(name, accent=""):
     base, _, sub = name.partition("_")
     base = {"th": r"\theta"}.get(base, base)
+    if accent:
+        base = rf"{accent}{{{base}}}"
     return rf"{base}_{{\mathrm{{{_esc(sub)}}}}}" if sub else base
+
+
+def _split(expr, per_line=3):
+    """LaTeX of a sum broken into lines of ``per_line`` terms (for aligned)."""
+    terms = list(sp.Add.make_args(expr)) if isinstance(expr, sp.Add) else [expr]
+    out = []
+    for i in range(0, len(terms), per_line):
+        chunk = latex(sp.Add(*terms[i:i + per_line], evaluate=False))
+        if i and not chunk.startswith("-"):
+            chunk = "+ " + chunk
+        out.append(chunk)
+    return out
 
 
 def _esc(name):
@@ -105,8 +118,12 @@ def _equations_page(system, title, intro) -> str:
                       for q, v in comp.inertia(fr).items() if q == c.symbol)
         inertia = sp.expand(inertia.subs(fr.angle, carrier_value).doit())
         rhs = sum(per_coord[c.symbol], sp.Integer(0))
-        lines += [f"**{c.name}** ({c.doc}, {c.unit}):", "", "$$",
-                  f"{latex(_plain(system, inertia))} = {latex(_plain(system, rhs))}", "$$", ""]
+        left = _split(_plain(system, inertia))
+        right = _split(_plain(system, rhs), 2)
+        eq = [r"\begin{aligned}", "& " + " ".join(left) + r" \\", r"&= " + right[0]]
+        eq += [rf"\\ &\quad {x}" for x in right[1:]]
+        eq.append(r"\end{aligned}")
+        lines += [f"**{c.name}** ({c.doc}, {c.unit}):", "", "$$", *eq, "$$", ""]
     lines += ["## Force laws and deflections", ""]
     for fsym, (comp, d) in forces.items():
         delta = _plain(system, comp.substitute_frame(d.delta, fr))
