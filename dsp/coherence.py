@@ -9,8 +9,11 @@ an equivalent ``K`` with Welch's correlation correction for the window.
 
 ``fault_impact`` compares a combined-fault envelope signal with each single-fault
 envelope signal: coherence at the single fault's own lines, counts above the "pass"
-(0.65) and "outstanding" (0.85) thresholds, and a ranking (more outstanding lines
-first, then more passing lines, then higher mean coherence at the lines).
+(0.65) and "outstanding" (0.85) thresholds, and a ranking: the larger share of
+outstanding lines first, then of passing lines, then the higher mean coherence at the
+lines.  Shares rather than raw counts, because faults have different numbers of lines
+(a race fault with sidebands has five times the lines of one without); with
+``normalize=False`` the raw counts rank, as the paper counted them.
 """
 
 from __future__ import annotations
@@ -126,7 +129,7 @@ class ImpactRanking:
 
 def fault_impact(combined, singles: dict, positions: dict, *, fs: float, nperseg: int,
                  noverlap: int, thresholds=(0.65, 0.85), tolerance_bins: int = 1,
-                 alpha: float = 0.05) -> ImpactRanking:
+                 alpha: float = 0.05, normalize: bool = True) -> ImpactRanking:
     """Rank single faults by their coherence with the combined fault at their own lines.
 
     Parameters
@@ -148,6 +151,9 @@ def fault_impact(combined, singles: dict, positions: dict, *, fs: float, nperseg
         cohs[name] = res
         readings.append(read_positions(res, positions[name], name=name, thresholds=th,
                                        tolerance_bins=tolerance_bins))
-    key = lambda r: (tuple(r.above[t] for t in reversed(th)), r.mean)  # noqa: E731
+    def key(r):
+        n = max(len(r.values), 1) if normalize else 1
+        return tuple(r.above[t] / n for t in reversed(th)), r.mean
+
     order = [r.name for r in sorted(readings, key=key, reverse=True)]
     return ImpactRanking(readings, order, cohs)

@@ -97,10 +97,13 @@ def write_report(descs, results_dir, report_dir, *, timings=None, scenario_data=
                                  f"{', '.join(f'{x:.1f}' for x in sa[sid].strongest_hz[:3])} Hz"))
             if loc == "inner":
                 df = sa[sid].pipeline.frequencies[1]
-                hit = min(abs(sa[sid].strongest_hz[0] / f["bpfi_c"] - round(
-                    sa[sid].strongest_hz[0] / f["bpfi_c"])) * f["bpfi_c"], 1e9)
-                checks.append((f"{sid}: strongest line {sa[sid].strongest_hz[0]:.2f} Hz is a "
-                               f"multiple of n_b f_cg^c = {f['bpfi_c']:.2f} Hz", hit <= df))
+                peak = sa[sid].strongest_hz[0]
+                family = [k * f["bpfi_c"] for k in range(1, 8)] + \
+                    [f["f_mesh"] - k * f["bpfi_c"] for k in range(1, 8)]
+                hit = min(abs(peak - c) for c in family)
+                checks.append((f"{sid}: strongest line {peak:.2f} Hz lies at k n_b f_cg^c or "
+                               f"f_mesh - k n_b f_cg^c (n_b f_cg^c = {f['bpfi_c']:.2f} Hz)",
+                               hit <= df))
     md += ["## Fig. 8: single localized faults", ""]
     for loc in ("inner", "outer", "ball"):
         sid = f"loc-{loc}"
@@ -142,16 +145,24 @@ def write_report(descs, results_dir, report_dir, *, timings=None, scenario_data=
             counts = "; ".join(f"{r.name}: {r.above[0.85]}/{r.above[0.65]}/{len(r.values)} "
                                f"(mean {r.mean:.2f})" for r in rk.readings)
             paper = " = ".join(an.PAPER_DOMINANT.get(sid, ["-"]))
-            rows.append((sid, " > ".join(rk.order), paper, an.agreement(sid, rk.order), counts))
+            raw = [r.name for r in sorted(rk.readings, key=lambda r: (r.above[0.85], r.above[0.65],
+                                                                        r.mean), reverse=True)]
+            rows.append((sid, " > ".join(rk.order), paper, an.agreement(sid, rk.order), counts,
+                         f"{' > '.join(raw)} ({an.agreement(sid, raw)})"))
             n_fig += 1
     md += ["## Fault-impact ranking against the paper", "",
            "Counts are lines above 0.85 / above 0.65 / lines read, at each single fault's own "
-           "characteristic positions.", "",
-           "| case | ranking found | paper: dominant | agreement | counts |", "|---|---|---|---|---|"]
+           "characteristic positions; the ranking orders the faults by the share of their lines "
+           "above 0.85, then above 0.65, then by mean coherence (shares, because the faults have "
+           "different numbers of lines; `epicycle.dsp.coherence.fault_impact`).", "",
+           "| case | ranking found | paper: dominant | agreement | counts | ranking by raw counts |",
+           "|---|---|---|---|---|---|"]
     for r in rows:
         md.append("| " + " | ".join(r) + " |")
     n_ag = sum(r[3] == "agrees" for r in rows)
-    md += ["", f"{n_ag} of {len(rows)} combined cases agree with the paper's dominant fault.", ""]
+    n_raw = sum(r[5].endswith("(agrees)") for r in rows)
+    md += ["", f"{n_ag} of {len(rows)} combined cases agree with the paper's dominant fault "
+               f"({n_raw} of {len(rows)} when raw counts rank).", ""]
     wins = {"inner": 0, "outer": 0, "ball": 0}
     for r in rows:
         wins[r[1].split(" > ")[0]] += 1
