@@ -63,7 +63,10 @@ def fault_lines(kind: str, location: str, f: dict, harmonics: int = 4) -> FaultS
         return FaultSpec("inner", f["bpfi_c"], f["f_o_c"] if kind == "localized" else 0.0,
                          harmonics, 1 if kind == "localized" else 0)
     if location == "outer":
-        return FaultSpec("outer", f["bpfo_c"], f["f_o"], harmonics, 2)
+        # distributed: the paper's k n_b (f_o^c - f_cg^c) +/- l f_o (Fig. 6); localized: the
+        # defect turns through the load zone at f_o^c, so its sidebands are l f_o^c (Fig. 8b)
+        return FaultSpec("outer", f["bpfo_c"], f["f_o"] if kind == "distributed" else f["f_o_c"],
+                         harmonics, 2)
     return FaultSpec("ball", f["bsf2_c"], f["f_cg_c"], harmonics, 2)
 
 
