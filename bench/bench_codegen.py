@@ -145,12 +145,22 @@ def main():
         rhs_cf = [se.sympify(_closed_form(e)) for e in d.rhs]
         jac_cf = [se.sympify(_closed_form(d.jacobian[k])) for k in keys]
         se_args = [se.sympify(a) for a in args]
-        f_llvm = se.Lambdify(se_args, rhs_cf, backend="llvm", cse=True, opt_level=3)
-        j_llvm = se.Lambdify(se_args, jac_cf, backend="llvm", cse=True, opt_level=3)
+        # cse=True returns NaN with Piecewise here (symengine 0.15 LLVM backend); measured
+        # without it, which is the peer's best working configuration
+        f_llvm = se.Lambdify(se_args, rhs_cf, backend="llvm", cse=False, opt_level=3)
+        j_llvm = se.Lambdify(se_args, jac_cf, backend="llvm", cse=False, opt_level=3)
         t_llvm_build = time.perf_counter() - t0
         xa = np.array(x, dtype=float)
-        assert np.allclose(f_llvm(xa), check_rhs, rtol=1e-9, atol=1e-9)
-        assert np.allclose(j_llvm(xa), m.jac_values(0.1, y, p), rtol=1e-9, atol=1e-6)
+        def rel(a, b):
+            a, b = np.asarray(a, float).ravel(), np.asarray(b, float).ravel()
+            return float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
+
+        err_rhs = rel(f_llvm(xa), check_rhs)
+        err_jac = rel(j_llvm(xa), m.jac_values(0.1, y, p))
+        report.append(("LLVM vs generated, max |difference| / max |value| (rhs, jac)",
+                       f"{err_rhs:.1e}, {err_jac:.1e}"))
+        if max(err_rhs, err_jac) > 1e-9:
+            raise AssertionError(f"the LLVM peer computes other numbers ({err_rhs}, {err_jac})")
         t_llvm_rhs = _best(lambda: f_llvm(xa), 20000)
         t_llvm_jac = _best(lambda: j_llvm(xa), 5000)
         report += [

@@ -38,7 +38,7 @@ def register(sub):
     p.add_argument("--full", action="store_true", help="add the 49 distributed x localized cases")
     p.add_argument("--workers", type=int, default=2, help="LocalCluster worker processes")
     p.add_argument("--scheduler", help="address of an existing Dask scheduler")
-    p.add_argument("-o", "--output", default="study_output", help="output folder")
+    p.add_argument("-o", "--output", default=".", help="output folder (results/ and report/)")
     p.add_argument("--duration", type=float, help="recorded seconds (default: the scenario's 2 s)")
     p.add_argument("--run-in", type=float, help="run-in seconds (default: the scenario's)")
     p.add_argument("--quiet", action="store_true")
