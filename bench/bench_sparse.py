@@ -8,7 +8,6 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-import numpy as np
 from scipy.integrate import solve_ivp
 
 ROOT = Path(__file__).resolve().parent.parent

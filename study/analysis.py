@@ -98,14 +98,18 @@ def line_check(sa: ScenarioAnalysis, spec: FaultSpec):
 
 
 def impact(combined: ScenarioAnalysis, singles: dict, kinds: dict):
-    """Fault-impact ranking of a combined case against its single faults."""
+    """Fault-impact ranking of a combined case against its single faults.
+
+    ``singles`` and ``kinds`` are keyed by a name that ends in the fault's location
+    (``"outer"``, or ``"d-outer"`` / ``"l-outer"`` when both families appear).
+    """
     f = combined.frequencies
     positions = {}
     sig = {}
-    for loc, sa in singles.items():
-        spec = fault_lines(kinds[loc], loc, f)
-        positions[loc] = [c for _, _, c in spec.lines() if c < 0.45 * combined.fs]
-        sig[loc] = sa.pipeline.envelope
+    for name, sa in singles.items():
+        spec = fault_lines(kinds[name], name.split("-")[-1], f)
+        positions[name] = [c for _, _, c in spec.lines() if c < 0.45 * combined.fs]
+        sig[name] = sa.pipeline.envelope
     seg, ov = segments(combined.pipeline.envelope.size)
     return fault_impact(combined.pipeline.envelope, sig, positions, fs=combined.fs,
                         nperseg=seg, noverlap=ov)

@@ -202,7 +202,7 @@ def _coupling_matrix(mix, sa, f, figs):
             if s in sa:
                 singles[key] = sa[s]
                 kinds[key] = fam
-        rk = _impact_mixed(sa[d["id"]], singles, kinds, f)
+        rk = an.impact(sa[d["id"]], singles, kinds)
         tag_d = "".join(x[0] for x in d["distributed"])
         tag_l = "".join(x[0] for x in d["localized"])
         i, j = tags.index(tag_d), tags.index(tag_l)
@@ -231,16 +231,3 @@ def _coupling_matrix(mix, sa, f, figs):
             _img("fig17_coupling_matrix.png", "Dominant single fault (d- distributed, l- "
                                               "localized) of each combination"),
             f"Dominant fault counts: {counts}.", ""]
-
-
-def _impact_mixed(combined, singles, kinds, f):
-    from epicycle.dsp import fault_impact
-    positions, sig = {}, {}
-    for key, sa in singles.items():
-        loc = key.split("-", 1)[1]
-        spec = an.fault_lines(kinds[key], loc, f)
-        positions[key] = [c for _, _, c in spec.lines() if c < 0.45 * combined.fs]
-        sig[key] = sa.pipeline.envelope
-    seg, ov = an.segments(combined.pipeline.envelope.size)
-    return fault_impact(combined.pipeline.envelope, sig, positions, fs=combined.fs,
-                        nperseg=seg, noverlap=ov)
