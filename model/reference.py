@@ -276,8 +276,7 @@ def default_values(planets: int = 3) -> dict:
     """Parameter values of the default gearbox (SI), see :data:`DEFAULT_SOURCES`.
 
     Also holds the constant mesh stiffnesses ``k_sp``, ``k_rp`` (means of the tables) for
-    ``mesh = "constant"`` variants; extra keys are ignored by :meth:`System.parameters`
-    users through :func:`model_values`.
+    ``mesh = "constant"`` variants; callers keep the keys their model declares.
     """
     v, tables = gearbox_values(DEFAULT_SPEC, planets)
     v["k_sp"], v["k_rp"] = float(np.mean(tables[0])), float(np.mean(tables[1]))
@@ -287,9 +286,3 @@ def default_values(planets: int = 3) -> dict:
 def default_tables(size: int = 256) -> list:
     """Mesh stiffness tables of the default gearbox, ``[k_sp_table, k_rp_table]``, N/m."""
     return gearbox_values(DEFAULT_SPEC, 3, size)[1]
-
-
-def model_values(system, values: dict) -> dict:
-    """The subset of ``values`` that ``system`` declares (drops helper keys)."""
-    names = system.parameters()
-    return {k: values[k] for k in names if k in values}

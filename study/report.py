@@ -171,7 +171,7 @@ def write_report(descs, results_dir, report_dir, *, timings=None, scenario_data=
     # Fig. 17 coupling matrix
     mix = [d for d in descs if d["group"] == "distributed x localized" and d["id"] in sa]
     if mix:
-        md += _coupling_matrix(mix, sa, f, figs)
+        md += _coupling_matrix(mix, sa, figs)
     md += ["## Physical checks", ""]
     for text, ok in checks:
         md.append(f"- {'PASS' if ok else 'FAIL'}: {text}")
@@ -188,7 +188,7 @@ def write_report(descs, results_dir, report_dir, *, timings=None, scenario_data=
     return path
 
 
-def _coupling_matrix(mix, sa, f, figs):
+def _coupling_matrix(mix, sa, figs):
     tags = ["i", "o", "b", "io", "ib", "ob", "iob"]
     full = {"i": ["inner"], "o": ["outer"], "b": ["ball"], "io": ["inner", "outer"],
             "ib": ["inner", "ball"], "ob": ["outer", "ball"], "iob": ["inner", "outer", "ball"]}
