@@ -224,13 +224,21 @@ def test_cse_and_no_cse_give_the_same_numbers(rng):
             assert ok, (f, worst)
 
 
-@pytest.mark.slow
-def test_accepts_non_contiguous_views(rng):
-    opts = ModelOptions(planets=1, balls=3, faults=ALL, table_size=16)
-    m = get_variant(opts)
-    system = build(opts)
+SMALL = ModelOptions(planets=1, balls=3, faults=ALL, table_size=16)
+
+
+@pytest.fixture
+def small(rng):
+    """The compiled 1-planet, 3-ball, all-faults variant with a random parameter set."""
+    m = get_variant(SMALL)
+    system = build(SMALL)
     v, tabs = random_values(system, rng)
-    p = m.pack(v, tabs)
+    return m, system, m.pack(v, tabs)
+
+
+@pytest.mark.slow
+def test_accepts_non_contiguous_views(small, rng):
+    m, system, p = small
     Y = np.stack([random_state(system, rng) for _ in range(3)], axis=1)  # column views
     col = Y[:, 1]
     assert not col.flags.c_contiguous
@@ -243,12 +251,8 @@ def test_accepts_non_contiguous_views(rng):
 
 
 @pytest.mark.slow
-def test_sparse_and_dense_jacobian_agree(rng):
-    opts = ModelOptions(planets=1, balls=3, faults=ALL, table_size=16)
-    m = get_variant(opts)
-    system = build(opts)
-    v, tabs = random_values(system, rng)
-    p = m.pack(v, tabs)
+def test_sparse_and_dense_jacobian_agree(small, rng):
+    m, system, p = small
     y = random_state(system, rng)
     np.testing.assert_array_equal(m.jac_sparse(0.0, y, p).toarray(), m.jac(0.0, y, p))
 
