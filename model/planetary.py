@@ -66,6 +66,10 @@ class ModelOptions:
         Waviness harmonics l = 1..harmonics (eqs. 20-22).
     table_size : int
         Points of each mesh-stiffness table.
+    housing : bool
+        Add a housing body (x, y) that carries the sun, ring and carrier supports and
+        stands on its own isolators, so that a housing acceleration can be recorded
+        (2 more DOF; the paper's model has none: its supports go to ground).
     """
 
     planets: int = 3
@@ -78,6 +82,7 @@ class ModelOptions:
     faults: tuple = ()
     harmonics: int = 1
     table_size: int = 256
+    housing: bool = False
 
     def __post_init__(self):
         object.__setattr__(self, "faults", tuple(sorted(tuple(f) for f in self.faults)))
@@ -116,7 +121,7 @@ class ModelOptions:
             f"{k.split('_')[0][0]}{k.split('_')[1][0]}{p}" for k, p in self.faults)
         return (f"n{self.planets}_{self.support}{self.balls if self.support == 'ball' else ''}"
                 f"_{self.omega[0]}{self.mesh[0]}{'m' if self.motor else ''}"
-                f"{'l' if self.load else ''}_{f}")
+                f"{'l' if self.load else ''}{'H' if self.housing else ''}_{f}")
 
 
 @dataclass
@@ -180,6 +185,10 @@ def build(options: ModelOptions | None = None) -> System:
     if o.load:
         load = Body("load", inertia=P("I_load"), dofs="th", doc="output load")
         comps.append(load)
+    housing = None
+    if o.housing:
+        housing = Body("housing", mass=P("m_h"), dofs="xy", doc="housing")
+        comps.append(housing)
 
     tables = []
     if o.mesh == "table":
@@ -188,10 +197,16 @@ def build(options: ModelOptions | None = None) -> System:
                   TableInfo("k_rp_table", o.table_size, "N/m",
                             "ring-planet mesh stiffness over one mesh cycle")]
     # connections
-    comps.append(TranslationalSupport("sun_support", sun, P("k_s"), P("c_s")))
-    comps.append(TranslationalSupport("ring_support", ring, P("k_r"), P("c_r")))
+    for name, body, k, c in (("sun_support", sun, "k_s", "c_s"), ("ring_support", ring, "k_r", "c_r"),
+                             ("carrier_support", carrier, "k_c", "c_c")):
+        if housing is None:
+            comps.append(TranslationalSupport(name, body, P(k), P(c)))
+        else:
+            comps.append(LinearLink(name, body, housing, k=P(k), c=P(c),
+                                    doc=f"{body.doc} bearing in the housing"))
     comps.append(TorsionalSupport("ring_torsion", ring, P("k_rt"), P("c_rt")))
-    comps.append(TranslationalSupport("carrier_support", carrier, P("k_c"), P("c_c")))
+    if housing is not None:
+        comps.append(TranslationalSupport("housing_support", housing, P("k_h"), P("c_h")))
     if o.support == "linear":
         # Lin & Parker also allow a torsional support of sun and carrier.
         comps.append(TorsionalSupport("sun_torsion", sun, P("k_st"), P("c_st")))
@@ -244,10 +259,12 @@ def build(options: ModelOptions | None = None) -> System:
     return system
 
 
-def expected_dof(planets: int, support: str, motor: bool = True, load: bool = True) -> int:
-    """DOF count by hand (docs/model.md): 9 central + 3 N planets (+5 N bearings) + ends."""
+def expected_dof(planets: int, support: str, motor: bool = True, load: bool = True,
+                 housing: bool = False) -> int:
+    """DOF count by hand (docs/model.md): 9 central + 3 N planets (+5 N bearings) + ends
+    (+2 for the optional housing)."""
     per_planet = 3 + (5 if support == "ball" else 0)
-    return 9 + per_planet * planets + int(motor) + int(load)
+    return 9 + per_planet * planets + int(motor) + int(load) + 2 * int(housing)
 
 
 def equal_spacing(n: int) -> dict:

@@ -141,7 +141,8 @@ DEFAULT_SPEC = {
     "gearbox": {"z_sun": 21, "z_planet": 33, "z_ring": 87, "module": 2.5e-3,
                 "pressure_angle": math.radians(20.0), "face_width": 0.02, "density": STEEL,
                 "mesh_damping_ratio": 0.05, "support_stiffness": 1e8,
-                "support_damping_ratio": 0.02, "ring_torsional_stiffness": 1e9 * (2.5e-3 * 87 / 2) ** 2},
+                "support_damping_ratio": 0.02, "ring_torsional_stiffness": 1e9 * (2.5e-3 * 87 / 2) ** 2,
+                "housing_mass": 25.0, "housing_stiffness": 5e7, "housing_damping_ratio": 0.05},
     "mesh": {"stiffness": "square-wave", "single_pair_stiffness": 14e9 * 0.02, "smoothing": 0.04,
              "sun_ring_phase": 0.0},
     "bearing": {"catalogue": "6204", "clearance": 5e-6, "conformity": 0.52, "m_inner": 0.04,
@@ -212,6 +213,11 @@ def gearbox_values(spec: dict, planets: int = 3, table_size: int = 256, mesh_mod
     zeta = g.get("support_damping_ratio", 0.02)
     v.update(k_s=k_sup, k_r=k_sup, k_c=k_sup,
              k_rt=g.get("ring_torsional_stiffness", 1e9 * r_r ** 2))
+    # optional housing body (ModelOptions.housing): a 25 kg cast housing on isolators of
+    # 5e7 N/m (225 Hz), 5 % damping
+    v["m_h"] = g.get("housing_mass", 25.0)
+    v["k_h"] = g.get("housing_stiffness", 5e7)
+    v["c_h"] = 2 * g.get("housing_damping_ratio", 0.05) * math.sqrt(v["k_h"] * v["m_h"])
     v["k_pin"], v["k_bore"] = b.get("k_pin", 2e9), b.get("k_bore", 2e9)
     v["m_in"], v["m_out"] = b.get("m_inner", 0.04), b.get("m_outer", 0.05)
     v["m_spr"] = b.get("m_sprung", 0.05)

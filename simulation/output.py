@@ -12,7 +12,8 @@ Layout (readable from MATLAB with ``h5read`` and from Python with h5py)::
 
 Signals: ``carrier_speed`` (the paper's IAS, rad/s), ``ring_acceleration_x/y``
 (fixed frame, m/s^2), ``housing_force_x/y`` (force from the ring support into the
-housing, fixed frame, N; the housing itself is rigid ground in this model),
+housing, fixed frame, N), ``housing_acceleration_x/y`` (fixed frame, m/s^2; only with
+``[model] housing = true``, otherwise the housing is rigid ground),
 ``bearing_contact_force`` (N, per planet and ball), ``race_displacement`` (inner minus
 outer race, carrier frame, m, per planet and x/y), ``mesh_force_sun``,
 ``mesh_force_ring`` (N, per planet), ``sprung_acceleration`` (fixed-frame y... see the
@@ -43,6 +44,11 @@ def signals_from_states(model, t, ys, p):
                              "carrier instantaneous angular speed (IAS)"),
            "ring_acceleration_x": (col["ax_ring"], "m/s^2", "ring acceleration, fixed-frame X"),
            "ring_acceleration_y": (col["ay_ring"], "m/s^2", "ring acceleration, fixed-frame Y")}
+    if "ax_housing" in col:
+        sig["housing_acceleration_x"] = (col["ax_housing"], "m/s^2",
+                                         "housing acceleration, fixed-frame X")
+        sig["housing_acceleration_y"] = (col["ay_housing"], "m/s^2",
+                                         "housing acceleration, fixed-frame Y")
     fx, fy = col["F_ring_support_x"], col["F_ring_support_y"]
     sig["housing_force_x"] = (c * fx - s * fy, "N", "ring support force on the housing, fixed X")
     sig["housing_force_y"] = (s * fx + c * fy, "N", "ring support force on the housing, fixed Y")

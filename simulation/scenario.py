@@ -35,12 +35,13 @@ _NUM = (int, float)
 SCHEMA = {
     "scenario": {"name": str, "description": str},
     "model": {"planets": int, "balls": int, "omega": str, "harmonics": int, "table_size": int,
-              "variant": str},
+              "variant": str, "housing": bool},
     "gearbox": {"z_sun": int, "z_planet": int, "z_ring": int, "module": _NUM,
                 "pressure_angle": _NUM, "face_width": _NUM, "density": _NUM,
                 "mesh_damping_ratio": _NUM, "support_stiffness": _NUM,
                 "support_damping_ratio": _NUM, "ring_torsional_stiffness": _NUM,
-                "carrier_mass": _NUM, "carrier_inertia": _NUM},
+                "carrier_mass": _NUM, "carrier_inertia": _NUM, "housing_mass": _NUM,
+                "housing_stiffness": _NUM, "housing_damping_ratio": _NUM},
     "mesh": {"stiffness": str, "single_pair_stiffness": _NUM, "smoothing": _NUM,
              "sun_planet": list, "ring_planet": list, "sun_ring_phase": _NUM},
     "bearing": {"catalogue": str, "d_ball": _NUM, "d_pitch": _NUM, "n_balls": int,
@@ -309,7 +310,7 @@ def options(sc: Scenario, variant: str | None = None) -> ModelOptions:
     return ModelOptions(planets=m.get("planets", 3), balls=geo.n_balls, omega=m.get("omega", "state"),
                         mesh="constant" if d["mesh"]["stiffness"] == "constant" else "table",
                         harmonics=m.get("harmonics", 1), table_size=m.get("table_size", 256),
-                        faults=faults)
+                        faults=faults, housing=m.get("housing", False))
 
 
 def to_model(sc: Scenario, opts: ModelOptions):

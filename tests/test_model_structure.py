@@ -18,6 +18,15 @@ def test_dof_count_matches_hand_count(planets, support):
     assert len(system.derive().rhs) == 2 * hand
 
 
+def test_housing_adds_two_dof_and_carries_the_supports():
+    system = build(ModelOptions(housing=True))
+    assert system.dof == 37 == expected_dof(3, "ball", housing=True)
+    names = [c.name for c in system.coordinates()]
+    assert "x_housing" in names and "y_housing" in names
+    link = system.component("ring_support")
+    assert link.b is system.component("housing")
+
+
 def test_default_is_35_dof_in_documented_order():
     names = [c.name for c in build().coordinates()]
     assert len(names) == 35

@@ -171,6 +171,16 @@ def test_default_scenario_file_matches_the_reference_module():
                 (sec, k)
 
 
+@pytest.mark.slow
+def test_housing_acceleration_is_recorded(tmp_path):
+    sc = short(scn.load(DEFAULT).with_overrides(model={"housing": True}), duration=0.05)
+    path = simulate(sc, tmp_path / "housing.h5", progress=False)
+    with h5py.File(path, "r") as fh:
+        ax = fh["signals/housing_acceleration_x"][...]
+        assert fh["signals/housing_acceleration_x"].attrs["unit"] == "m/s^2"
+    assert np.all(np.isfinite(ax)) and np.std(ax) > 0
+
+
 class _Exploding:
     """A compiled model whose rhs turns non-finite after t_bad (to test failure handling)."""
 
