@@ -10,7 +10,8 @@ spectrum puts the mesh line (367.6 Hz) and a 73.5 Hz line (f_mesh - 294 Hz, the
 carrier-load torsional mode; most likely their beat) far above the bearing lines; the
 Hilbert envelope of the IAS itself shows the bearing lines (measured on 1 s runs:
 LP+MED+EMD puts 73-74 Hz first in 6 of 8 cases; the plain envelope puts k n_b f_cg^c
-first for inner waviness, f_o^c/BPFO^c for the outer spall, 2 f_b^c and its cage sidebands for the ball spall; see the closing note of the study issue).
+first for inner waviness, f_o^c/BPFO^c for the outer spall, 2 f_b^c and its cage sidebands
+for the ball spall; see the closing note of the study issue).
 
 For each combined fault, the coherence between its envelope signal and the envelope
 signal of each of its single faults is read at that single fault's characteristic lines
