@@ -5,15 +5,13 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from epicycle.kinematics import bearing_frequencies
+from epicycle.kinematics import CATALOGUE, bearing_frequencies
 
 from .bands import DETECTION_DB, FaultSpec, rank_faults
 from .io import read_signal, resolve
 from .pipeline import benchmark
 
-#: catalogue geometry (ball diameter, pitch diameter in inches, balls); 6205: the CWRU
-#: drive-end bearing (shared/data/cwru/README.md), 6204: SKF catalogue.
-BEARINGS = {"6205": (0.3126, 1.537, 9), "6204": (0.3125, 1.3189, 8)}
+BEARINGS = CATALOGUE  # (ball diameter, pitch diameter, balls), shared with the model
 
 def diagnose(path, *, channel=None, fs=None, rpm=None, bearing="6205", geometry=None,
              band="emd", tolerance=0.02, threshold_db=DETECTION_DB, figures=None):

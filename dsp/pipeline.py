@@ -96,11 +96,11 @@ def benchmark(x, *, fs: float, lp=True, med=True, band="emd", lp_options=None,
         sig = np.asarray(band(sig), dtype=float)
     elif band == "emd":
         out.emd = _emd(sig, **(emd_options or {}))
-        out.selection = select_imf(out.emd.imfs, sig)
-        sig = out.selection.imf
         tm["EMD"] = time.perf_counter() - t0
         t0 = time.perf_counter()
-        tm["IMF selection"] = 0.0
+        out.selection = select_imf(out.emd.imfs, sig)
+        sig = out.selection.imf
+        tm["IMF selection"] = time.perf_counter() - t0
     elif band == "kurtogram":
         out.kurtogram = kurtogram(sig, fs=fs, **(kurtogram_options or {}))
         sig = out.kurtogram.filtered

@@ -13,6 +13,14 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
+CATALOGUE = {
+    "6205": (0.3126 * 0.0254, 1.537 * 0.0254, 9),
+    "6204": (7.938e-3, 33.5e-3, 8),
+}
+"""Catalogue bearings: (ball diameter m, pitch diameter m, balls).  6205: the CWRU
+drive-end bearing (shared/data/cwru/README.md); 6204: 8 balls of 5/16 in on a 33.5 mm
+pitch circle (SKF catalogue dimensions, widely used in the diagnostics literature)."""
+
 
 @dataclass(frozen=True)
 class BearingFrequencies:

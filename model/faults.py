@@ -166,11 +166,8 @@ class LocalSpall(Fault):
                              f"({self.width.name})")
         if not (0.0 <= taper <= 1.0):
             raise ValueError(f"{self.name}: parameter {self.taper.name} = {taper!r} must be in [0, 1]")
-        db, dp = geometry["d_ball"], geometry["d_pitch"]
-        radius = {"inner": (dp - db) / 2, "outer": (dp + db) / 2, "ball": db / 2}[self.location]
-        chord = width * radius  # arc length of the spall, m
-        rb = db / 2
-        limit = rb - math.sqrt(max(rb * rb - (chord / 2) ** 2, 0.0)) if chord < db else rb
+        limit, chord = spall_depth_limit(self.location, width, geometry["d_ball"],
+                                         geometry["d_pitch"])
         if not (0.0 <= depth <= limit):
             raise ValueError(f"{self.name}: spall depth {self.depth.name} = {depth!r} m exceeds "
                              f"what a ball can drop into ({limit:.4g} m for a {chord:.4g} m wide "
@@ -180,6 +177,17 @@ class LocalSpall(Fault):
                 if values[s.name] not in (0.0, 1.0):
                     raise ValueError(f"{self.name}: parameter {s.name} = {values[s.name]!r} "
                                      "must be 0 or 1")
+
+
+def spall_depth_limit(location: str, width: float, d_ball: float, d_pitch: float):
+    """Deepest spall a ball can drop into, ``r_b - sqrt(r_b^2 - (B/2)^2)`` (m), and the
+    spall's arc length ``B`` (m) for an angular ``width`` (rad) on the given surface."""
+    radius = {"inner": (d_pitch - d_ball) / 2, "outer": (d_pitch + d_ball) / 2,
+              "ball": d_ball / 2}[location]
+    chord = width * radius
+    rb = d_ball / 2
+    limit = rb - math.sqrt(max(rb * rb - (chord / 2) ** 2, 0.0)) if chord < d_ball else rb
+    return limit, chord
 
 
 def make_fault(kind: str, prefix: str, n_balls: int, harmonics: int = 1) -> Fault:

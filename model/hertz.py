@@ -21,6 +21,8 @@ from dataclasses import dataclass
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipk
 
+from epicycle.kinematics import CATALOGUE as _BEARINGS
+
 
 @dataclass(frozen=True)
 class BallBearingGeometry:
@@ -142,10 +144,7 @@ def ball_stiffness(g: BallBearingGeometry, method: str = "hamrock-brewe") -> flo
     return series(contact_stiffness(g, "inner", method), contact_stiffness(g, "outer", method))
 
 
-#: Catalogue bearings: SI geometry.  6205: the CWRU drive-end bearing (data README);
-#: 6204: deep-groove bearing with 8 balls of 5/16 in (7.938 mm) on a 33.5 mm pitch
-#: circle (SKF catalogue dimensions, widely used in the diagnostics literature).
-CATALOGUE = {
-    "6205": BallBearingGeometry(d_ball=0.3126 * 0.0254, d_pitch=1.537 * 0.0254, n_balls=9),
-    "6204": BallBearingGeometry(d_ball=7.938e-3, d_pitch=33.5e-3, n_balls=8),
-}
+#: Catalogue bearings (geometry from :data:`epicycle.kinematics.CATALOGUE`), with the
+#: default conformity and bearing-steel materials.
+CATALOGUE = {name: BallBearingGeometry(d_ball=db, d_pitch=dp, n_balls=n)
+             for name, (db, dp, n) in _BEARINGS.items()}

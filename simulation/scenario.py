@@ -18,7 +18,7 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from epicycle.model.faults import FAULT_KINDS
+from epicycle.model.faults import FAULT_KINDS, spall_depth_limit
 from epicycle.model.hertz import CATALOGUE, BallBearingGeometry
 from epicycle.model.planetary import ModelOptions
 from epicycle.model.reference import bearing_geometry, gearbox_values
@@ -271,10 +271,7 @@ def validate(data: dict, source: str = "<dict>") -> None:
                 err(f"{where}.width", width, f"exceeds the ball spacing {spacing:.4g} rad")
             if loc == "ball" and width >= math.pi:
                 err(f"{where}.width", width, "must be < pi rad of ball rotation")
-            radius = {"inner": (geo.d_pitch - geo.d_ball) / 2, "outer":
-                      (geo.d_pitch + geo.d_ball) / 2, "ball": geo.d_ball / 2}[loc]
-            chord, rb = width * radius, geo.d_ball / 2
-            limit = rb - math.sqrt(max(rb * rb - (chord / 2) ** 2, 0.0)) if chord < 2 * rb else rb
+            limit, chord = spall_depth_limit(loc, width, geo.d_ball, geo.d_pitch)
             if not 0 <= depth <= limit:
                 err(f"{where}.depth", depth, f"is deeper than a ball can drop into a "
                     f"{chord * 1e3:.3g} mm wide spall ({limit:.3g} m = r_b - sqrt(r_b^2 - (B/2)^2))")

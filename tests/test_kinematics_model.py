@@ -17,7 +17,6 @@ def test_rigid_rotation_gives_zero_mesh_deflection_and_bearing_force(omega):
     z_s, z_r = v["Z_s"], v["Z_r"]
     wc = 3.0
     tt = 0.37
-    th_c = wc * tt
     speeds = {"th_carrier": wc, "th_sun": (1 + z_r / z_s) * wc, "th_motor": (1 + z_r / z_s) * wc,
               "th_load": wc, "th_ring": 0.0}
     rb = v["rb_r"] / v["rb_p"]
@@ -38,4 +37,3 @@ def test_rigid_rotation_gives_zero_mesh_deflection_and_bearing_force(omega):
             assert abs(f) < 1e-6, (mesh, f)  # N; mesh stiffness ~5e8 N/m -> deflection < 1e-14 m
         for j in range(1, 9):
             assert evaluate(by_name[f"F_bearing{i}_b{j}"].expr, rep, tabs) == 0.0
-    assert th_c > 0
