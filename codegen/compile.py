@@ -44,7 +44,9 @@ def compile_variant(folder: Path, module: str, cc: str | None = None) -> dict:
     include = sysconfig.get_paths()["include"]
     t0 = time.perf_counter()
     objs, procs = [], []
-    for src, flags in ((folder / f"{module}.c", []), (wrapper_c, ["-Wno-unused-function"])):
+    sources = [(folder / f"{module}.c", []), (folder / "rk.c", []),
+               (wrapper_c, ["-Wno-unused-function"])]
+    for src, flags in sources:
         obj = src.with_suffix(".o")
         cmd = [cc, *CFLAGS, *flags, f"-I{include}", f"-I{folder}", "-c", str(src), "-o", str(obj)]
         procs.append((subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,

@@ -149,6 +149,8 @@ def generate(system, *, model_hash: str, file_hashes: dict, use_cse: bool = True
         f"{module}.h": env.get_template("kernel.h.j2").render(**ctx),
         f"{module}.pyx": env.get_template("wrapper.pyx.j2").render(**ctx),
         "support.h": (TEMPLATES / "support.h").read_text(),
+        "rk.h": (TEMPLATES / "rk.h").read_text(),
+        "rk.c": (TEMPLATES / "rk.c").read_text(),
     }
     timings["render templates"] = time.perf_counter() - t0
     meta = {

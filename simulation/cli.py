@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+from .integrate import INTEGRATORS
+
 
 def cmd_simulate(args) -> int:
     from .run import simulate
@@ -44,7 +46,7 @@ def register(sub):
     p.add_argument("scenario")
     p.add_argument("-o", "--output", required=True)
     p.add_argument("--duration", type=float, help="recorded length, s (overrides the file)")
-    p.add_argument("--integrator", choices=["odeint", "LSODA", "BDF", "Radau"])
+    p.add_argument("--integrator", choices=list(INTEGRATORS))
     p.add_argument("--rtol", type=float)
     p.add_argument("--variant", choices=["minimal", "all-faults"])
     p.add_argument("--save-state", action="store_true", help="also store the full state")

@@ -3,9 +3,19 @@
 * :func:`kinematic_state` - the rigid-body motion at the kinematic speed ratios;
 * :func:`static_equilibrium` - the quasi-static deflections under load at that motion
   (solved by Newton iterations with the generated Jacobian, not guessed);
-* :func:`integrate` - run-in then recording, in chunks, with scipy's ``solve_ivp``
-  (Radau, BDF, LSODA) or ``odeint``, the generated Jacobian, terminal progress, and a
-  failure that keeps what was recorded.
+* :func:`integrate` - run-in then recording, in chunks, with the compiled Runge-Kutta
+  loop of the generated module (``dopri5``, ``bs23``), or scipy's ``solve_ivp`` (Radau,
+  BDF, LSODA) or ``odeint`` with the generated Jacobian; terminal progress, and a failure
+  that keeps what was recorded.
+
+The default, ``dopri5``, is the Dormand-Prince 5(4) loop compiled into every variant
+(``codegen/templates/rk.c``): on the default model it is 4-6x faster than the best scipy
+path (``odeint``) and more accurate at the same tolerance, because the model is only
+mildly stiff (largest |lambda| 2.3e5 1/s, the pin and contact modes near 37 kHz, lightly
+damped) and the step is limited by stability at about 12 us, where a Python-level
+solver pays ~1-2 us of overhead per call on a 0.5 us right-hand side
+(``docs/performance.md``).  Much stiffer variants (stiffer contacts, lighter bodies)
+would be better served by ``odeint``/``LSODA``, which switch to BDF.
 """
 
 from __future__ import annotations
@@ -17,7 +27,9 @@ import numpy as np
 from scipy.integrate import odeint, solve_ivp
 from scipy.optimize import least_squares, root
 
-INTEGRATORS = ("LSODA", "BDF", "Radau", "odeint")
+#: compiled in the generated module (codegen/templates/rk.h)
+COMPILED = ("dopri5", "bs23")
+INTEGRATORS = (*COMPILED, "odeint", "LSODA", "BDF", "Radau")
 
 
 class SimulationError(RuntimeError):
@@ -112,7 +124,7 @@ def _atol(model, scale=1.0):
 
 
 def integrate(model, p, y0, *, t_start: float, t_end: float, record_from: float, fs: float,
-              method: str = "odeint", rtol: float = 1e-6, atol_scale: float = 1.0,
+              method: str = "dopri5", rtol: float = 1e-6, atol_scale: float = 1.0,
               chunk: float = 0.05, progress: bool = True, max_step: float | None = None):
     """Integrate from ``t_start`` to ``t_end`` recording at ``fs`` from ``record_from``.
 
@@ -146,13 +158,32 @@ def integrate(model, p, y0, *, t_start: float, t_end: float, record_from: float,
     t = t_start
     y = np.asarray(y0, dtype=float).copy()
     wall0 = time.perf_counter()
+    rk = None
+    if method in COMPILED:
+        if not hasattr(model, "module") or not hasattr(model.module, "RungeKutta"):
+            raise ValueError(f"integrator {method!r} needs a compiled variant with the "
+                             "RungeKutta loop; rebuild it with `python codegen/build.py`")
+        rk = model.module.RungeKutta(method, t, y, p, rtol, atol, max_step or 0.0)
     try:
         while t < t_end - 1e-12:
             t1 = min(t + chunk, t_end)
             sel = (t_rec > t + 1e-12) & (t_rec <= t1 + 1e-12) if t > t_start else \
                 (t_rec >= t) & (t_rec <= t1 + 1e-12)
             teval = t_rec[sel]
-            if method == "odeint":
+            if rk is not None:
+                # a sample within 1e-12 s beyond a chunk end (round-off) goes with it
+                yrec, status = rk.advance(max(t1, teval[-1]) if teval.size else t1, teval)
+                st = rk.stats
+                stats["nfev"], stats["naccept"], stats["nreject"] = (
+                    st["nfev"], st["naccept"], st["nreject"])
+                if status != 0 or not np.all(np.isfinite(yrec)):
+                    ys[filled:filled + len(yrec)] = yrec
+                    filled += len(yrec)
+                    t = rk.t
+                    why = model.module.RK_STATUS.get(status, "non-finite state")
+                    raise SimulationError(f"{method} stopped at t = {rk.t:.6g} s: {why}")
+                y = rk.y
+            elif method == "odeint":
                 grid = np.concatenate([[t], teval, [t1]]) if teval.size else np.array([t, t1])
                 grid = np.unique(grid)
                 sol, info = odeint(fun, y, grid, args=(p,), Dfun=fjac, tfirst=True, rtol=rtol,

@@ -23,8 +23,9 @@ from epicycle.model.hertz import CATALOGUE, BallBearingGeometry
 from epicycle.model.planetary import ModelOptions
 from epicycle.model.reference import bearing_geometry, gearbox_values
 
+from .integrate import INTEGRATORS  # one list of integrators
+
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
-INTEGRATORS = ("odeint", "LSODA", "BDF", "Radau")
 
 
 class ScenarioError(ValueError):

@@ -201,7 +201,9 @@ def test_failure_keeps_what_was_recorded(tmp_path, monkeypatch):
     import epicycle.codegen.build as b
     real = b.get_variant
     monkeypatch.setattr(b, "get_variant", lambda *a, **k: _Exploding(real(*a, **k), 0.13))
-    sc = short(scn.load(DEFAULT), chunk=0.01)
+    # the Python-level rhs wrapper only reaches scipy's solvers (the compiled loop calls
+    # the C function; its failure path is tested in test_integrators.py)
+    sc = short(scn.load(DEFAULT), chunk=0.01, integrator="odeint")
     path = tmp_path / "fail.h5"
     with pytest.raises(SimulationError, match=r"t = 0.1[23]") as err:
         simulate(sc, path, progress=False)

@@ -42,10 +42,12 @@ static inline double ep_spall_d(double u, double width, double taper) {
 
 /* Periodic Catmull-Rom interpolation of tab[0..n-1] (uniform on [0, 1)) at s. */
 static inline void ep_table_locate(double s, int n, int *i, double *f) {
+    if (!isfinite(s)) { *i = 0; *f = NAN; return; }  /* a diverged state: NaN, never an
+                                                        out-of-range index */
     double x = (s - floor(s)) * n;
     int k = (int)floor(x);
     *f = x - k;
-    if (k >= n) { k = 0; *f = 0.0; }
+    if (k >= n || k < 0) { k = 0; *f = 0.0; }
     *i = k;
 }
 

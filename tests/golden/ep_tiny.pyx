@@ -14,6 +14,21 @@ cdef extern from "ep_tiny.h":
     void ep_jac(double t, const double *y, const double *p, double *jv) nogil
     void ep_outputs(double t, const double *y, const double *p, double *out) nogil
 
+cdef extern from "rk.h":
+    ctypedef void (*ep_rhs_fn)(double t, const double *y, const double *p, double *dy) noexcept nogil
+    ctypedef struct ep_rk:
+        int n
+        double t, h
+        double *y
+        long nfev, naccept, nreject
+    size_t ep_rk_work_size(int method, int n) nogil
+    int ep_rk_init(ep_rk *s, int method, int n, double t0, const double *y0, const double *p,
+                   ep_rhs_fn f, double rtol, const double *atol, double hmax, double h0,
+                   double *work) nogil
+    int ep_rk_advance(ep_rk *s, ep_rhs_fn f, const double *p, double t_end,
+                      const double *t_out, long n_out, double *y_out, long *n_written,
+                      long max_steps) nogil
+
 MODEL_HASH = "0000000000000000000000000000000000000000000000000000000000000000"
 N_STATES = 8
 N_PARAMS = 7
@@ -99,3 +114,126 @@ def outputs_many(ts, ys, p):
         for i in range(m):
             ep_outputs(tv[i], &yv[i, 0], &pv[0], &ov[i, 0])
     return out[:, :N_OUTPUTS]
+
+
+def rhs_repeat(double t, y, p, long count):
+    """Evaluate the rhs ``count`` times in C (to time one call without Python overhead)."""
+    cdef const double[::1] yv = _contiguous(y, N_STATES, "y")
+    cdef const double[::1] pv = _contiguous(p, N_PARAMS, "p")
+    out = np.empty(N_STATES)
+    cdef double[::1] ov = out
+    cdef long i
+    with nogil:
+        for i in range(count):
+            ep_rhs(t, &yv[0], &pv[0], &ov[0])
+    return out
+
+
+#: compiled integration methods (codegen/templates/rk.h)
+RK_METHODS = {"bs23": 0, "dopri5": 1}
+#: status codes of RungeKutta.advance
+RK_STATUS = {0: "reached the end time", 1: "maximum number of steps reached",
+             2: "step size below 10 ulp of t (stiff transient or discontinuity)",
+             3: "the right-hand side returned NaN or inf at every step size tried"}
+
+
+cdef class RungeKutta:
+    """Embedded explicit Runge-Kutta integration of this variant, entirely in C.
+
+    Parameters
+    ----------
+    method : {"bs23", "dopri5"}
+        Bogacki-Shampine 3(2) or Dormand-Prince 5(4).
+    t0 : float
+        Start time (s).
+    y0 : array_like, shape (N_STATES,)
+        Start state.
+    p : array_like, shape (N_PARAMS,)
+        Packed parameters (kept by reference for the life of the integrator).
+    rtol : float
+        Relative tolerance (> 0).
+    atol : array_like, shape (N_STATES,)
+        Absolute tolerances in state units (> 0).
+    hmax : float, optional
+        Largest step (s); 0 means no limit.
+    h0 : float, optional
+        First step (s); 0 chooses it from the local derivatives.
+    """
+
+    cdef ep_rk s
+    cdef object _work, _atol, _p
+    cdef double[::1] work_v
+    cdef const double[::1] atol_v, p_v
+
+    def __init__(self, str method, double t0, y0, p, double rtol, atol, double hmax=0.0,
+                 double h0=0.0):
+        if method not in RK_METHODS:
+            raise ValueError(f"method {method!r} is not one of {sorted(RK_METHODS)}")
+        if not (rtol > 0.0 and np.isfinite(rtol)):
+            raise ValueError(f"rtol must be a positive finite number, got {rtol!r}")
+        if not (hmax >= 0.0 and np.isfinite(hmax)):
+            raise ValueError(f"hmax must be >= 0 (0: no limit), got {hmax!r}")
+        cdef const double[::1] yv = _contiguous(y0, N_STATES, "y0")
+        if not np.all(np.isfinite(yv)):
+            raise ValueError("y0 must be finite")
+        self._atol = np.array(_contiguous(atol, N_STATES, "atol"))
+        if not np.all(self._atol > 0.0):
+            raise ValueError("atol must be positive in every component")
+        self._p = np.array(_contiguous(p, N_PARAMS, "p"))
+        self.atol_v = self._atol
+        self.p_v = self._p
+        cdef int m = RK_METHODS[method]
+        self._work = np.empty(ep_rk_work_size(m, N_STATES))
+        self.work_v = self._work
+        with nogil:
+            ep_rk_init(&self.s, m, 8, t0, &yv[0], &self.p_v[0], ep_rhs, rtol,
+                       &self.atol_v[0], hmax, h0, &self.work_v[0])
+
+    def advance(self, double t_end, t_out, long max_steps=1000000000):
+        """Integrate to ``t_end``; the states at the ascending times ``t_out``.
+
+        Returns
+        -------
+        y_out : ndarray, shape (k, N_STATES)
+            States at ``t_out[:k]``; ``k < len(t_out)`` only when the run stopped early.
+        status : int
+            Key of ``RK_STATUS`` (0: reached ``t_end``).
+        """
+        tarr = np.ascontiguousarray(t_out, dtype=np.float64).reshape(-1)
+        if not t_end >= self.s.t:
+            raise ValueError(f"t_end = {t_end!r} lies before the current time {self.s.t!r}")
+        if tarr.size and (tarr[0] < self.s.t or tarr[-1] > t_end or np.any(np.diff(tarr) < 0)):
+            raise ValueError(f"t_out must be ascending within [{self.s.t!r}, {t_end!r}]")
+        if max_steps < 1:
+            raise ValueError(f"max_steps must be >= 1, got {max_steps!r}")
+        out = np.empty((tarr.size, N_STATES))
+        cdef double[:, ::1] ov = out
+        cdef const double[::1] tv = tarr
+        cdef long n_out = tarr.size, written = 0
+        cdef int status
+        cdef double dummy = 0.0
+        with nogil:
+            status = ep_rk_advance(&self.s, ep_rhs, &self.p_v[0], t_end,
+                                   &tv[0] if n_out else &dummy, n_out,
+                                   &ov[0, 0] if n_out else &dummy, &written, max_steps)
+        return out[:written], status
+
+    @property
+    def t(self):
+        """Time of the last accepted step (s)."""
+        return self.s.t
+
+    @property
+    def h(self):
+        """Next step size to try (s)."""
+        return self.s.h
+
+    @property
+    def y(self):
+        """State at ``t`` (a copy)."""
+        return np.array(<double[:8]> self.s.y)
+
+    @property
+    def stats(self):
+        """Right-hand side evaluations, accepted and rejected steps."""
+        return {"nfev": self.s.nfev, "naccept": self.s.naccept, "nreject": self.s.nreject}
