@@ -25,8 +25,13 @@ from epicycle.model.connections import TranslationalSupport
 from epicycle.model.frame import CarrierFrame
 from epicycle.model.symbols import param
 from epicycle.simulation import scenario as scn
-from epicycle.simulation.integrate import SimulationError, _atol, integrate, kinematic_state
-from epicycle.simulation.integrate import static_equilibrium
+from epicycle.simulation.integrate import (
+    SimulationError,
+    _atol,
+    integrate,
+    kinematic_state,
+    static_equilibrium,
+)
 from epicycle.simulation.run import prepare
 
 # oscillator: m = 2 kg, k = 8e4 N/m (f_n = 31.8 Hz), c = 40 N s/m (zeta = 0.05)
