@@ -132,6 +132,21 @@ int ep_rk_init(ep_rk *s, int method, int n, double t0, const double *y0, const d
     return 0;
 }
 
+/* out = base + h sum_j w[j] k_j over m stages (base NULL: zero); axpy form, one pass
+ * over each stage, skipping zero weights */
+static void combine(int n, const double *base, double h, const double *w, int m,
+                    const double *k, double *out)
+{
+    if (base) memcpy(out, base, sizeof(double) * n);
+    else memset(out, 0, sizeof(double) * n);
+    for (int j = 0; j < m; j++) {
+        if (w[j] == 0.0) continue;
+        const double c = h * w[j];
+        const double *kj = k + (size_t)j * n;
+        for (int i = 0; i < n; i++) out[i] += c * kj[i];
+    }
+}
+
 static void dense(const ep_tableau *tb, int n, const double *y_old, const double *k, double h,
                   double theta, double *out)
 {
@@ -188,25 +203,13 @@ int ep_rk_advance(ep_rk *s, ep_rhs_fn f, const double *p, double t_end,
             }
             memcpy(k, s->f, sizeof(double) * n);
             for (int st = 1; st < S; st++) {
-                for (int i = 0; i < n; i++) {
-                    double acc = 0.0;
-                    for (int j = 0; j < st; j++) acc += tb->a[st][j] * k[(size_t)j * n + i];
-                    s->ytmp[i] = s->y[i] + h * acc;
-                }
+                combine(n, s->y, h, tb->a[st], st, k, s->ytmp);
                 f(s->t + tb->c[st] * h, s->ytmp, p, k + (size_t)st * n);
             }
-            for (int i = 0; i < n; i++) {
-                double acc = 0.0;
-                for (int j = 0; j < S; j++) acc += tb->b[j] * k[(size_t)j * n + i];
-                s->ynew[i] = s->y[i] + h * acc;
-            }
+            combine(n, s->y, h, tb->b, S, k, s->ynew);
             f(t_new, s->ynew, p, k + (size_t)S * n);       /* first same as last */
             s->nfev += S;
-            for (int i = 0; i < n; i++) {
-                double acc = 0.0;
-                for (int j = 0; j <= S; j++) acc += tb->e[j] * k[(size_t)j * n + i];
-                s->ytmp[i] = h * acc;
-            }
+            combine(n, NULL, h, tb->e, S + 1, k, s->ytmp);
             double err = scaled_norm(n, s->ytmp, s->y, s->ynew, s->rtol, s->atol);
             if (!isfinite(err)) {                           /* NaN/inf: retry much smaller */
                 nonfinite = 1;
