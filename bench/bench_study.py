@@ -1,7 +1,11 @@
 """Study throughput: the same scenarios on 1 and on 2 Dask workers (LocalCluster), side by
 side in one run.  Target: 2 workers >= 1.8 x the throughput of 1.
 
-Run: ``.venv/bin/python bench/bench_study.py`` (about 6 minutes).
+Two reference measurements follow: the integration as bare processes (no Dask), and the
+generated C kernel alone in a C loop, each run alone and then two at once; they show what
+this machine's two cores give this workload whatever the scheduler.
+
+Run: ``.venv/bin/python bench/bench_study.py`` (about 3 minutes).
 """
 
 from __future__ import annotations
@@ -10,11 +14,11 @@ import tempfile
 import time
 
 
-def main(n=8, duration=1.5):
+def main(n=24, duration=2.0, run_in=0.3):
     from epicycle.study.runner import prebuild, run_study
     from epicycle.study.scenarios import build_scenarios
 
-    scen = build_scenarios(duration=duration, run_in=0.1)[:n]
+    scen = build_scenarios(duration=duration, run_in=run_in)[:n]   # the study's own
     prebuild(scen)
     times = {}
     for workers in (1, 2):
@@ -52,6 +56,21 @@ def main(n=8, duration=1.5):
     both = [float(x.communicate()[0]) for x in pair]
     print(f"bare processes, 1 s simulated: alone {solo:.2f} s, two at once {both[0]:.2f} s and "
           f"{both[1]:.2f} s: machine limit of the throughput ratio {2 * solo / max(both):.2f}")
+    # the same with nothing but the generated C kernel in a C loop (no Python, no solver,
+    # no memory traffic): what two cores of this machine give floating-point-bound code
+    code = ("import time, numpy as np\n"
+            "from epicycle.simulation import scenario as scn\n"
+            "from epicycle.simulation.run import prepare\n"
+            "o, v, t, m, p = prepare(scn.load('scenarios/default.toml'))\n"
+            "y = np.zeros(m.n_states)\n"
+            "t0 = time.perf_counter()\n"
+            "m.module.rhs_repeat(0.0, y, p, 3000000)\n"
+            "print(time.perf_counter() - t0)\n")
+    solo = float(launch().communicate()[0])
+    pair = [launch(), launch()]
+    both = [float(x.communicate()[0]) for x in pair]
+    print(f"C kernel only (3e6 rhs calls in a C loop): alone {solo:.2f} s, two at once "
+          f"{both[0]:.2f} s and {both[1]:.2f} s: ratio {2 * solo / max(both):.2f}")
 
 
 if __name__ == "__main__":

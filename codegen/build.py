@@ -31,11 +31,14 @@ from epicycle.model.planetary import ModelOptions
 ALL_FAULTS = tuple((k, 1) for k in FAULT_KINDS)
 
 STANDARD_VARIANTS = {
-    "healthy": ModelOptions(),
-    "all-faults": ModelOptions(faults=ALL_FAULTS),
+    "healthy": ModelOptions(housing=True),
+    "all-faults": ModelOptions(faults=ALL_FAULTS, housing=True),
+    "study": ModelOptions(faults=ALL_FAULTS),
 }
-"""The variants the project's main job uses: the default 3-planet, 8-ball model, healthy
-and with every fault kind on planet 1 (fault amplitudes are runtime parameters)."""
+"""The variants the project uses: the default scenario's 3-planet, 8-ball model on a
+flexible housing (``scenarios/default.toml``, ``[model] housing = true``), healthy and
+with every fault kind on planet 1 (fault amplitudes are runtime parameters); and the
+study's, the paper's model on rigid ground with every fault kind (``study/scenarios.py``)."""
 
 
 class CompiledModel:

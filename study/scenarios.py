@@ -111,7 +111,10 @@ def build_scenarios(full: bool = False, *, duration: float | None = None,
             sim["run_in"] = run_in
         data = {"base": "default", "scenario": {"name": d["id"].replace("-", "_"),
                                                 "description": d["group"]},
-                "model": {"variant": "all-faults"}, "faults": d["faults"]}
+                # the paper's model: every fault kind compiled in (one variant for all),
+                # and no housing body (the paper's gearbox stands on rigid ground; its
+                # signal is the carrier IAS, which the housing barely touches)
+                "model": {"variant": "all-faults", "housing": False}, "faults": d["faults"]}
         if sim:
             data["simulation"] = sim
         out.append((d, scn.from_dict(data, f"study:{d['id']}")))

@@ -163,7 +163,9 @@ def test_missing_value_without_base_names_the_key():
 
 
 def test_default_scenario_file_matches_the_reference_module():
+    from epicycle.codegen.build import STANDARD_VARIANTS
     from epicycle.model.reference import DEFAULT_SPEC
+    assert scn.options(scn.load(DEFAULT)) == STANDARD_VARIANTS["healthy"]
     data = scn._read(DEFAULT)
     for sec, body in DEFAULT_SPEC.items():
         for k, v in body.items():
@@ -171,14 +173,39 @@ def test_default_scenario_file_matches_the_reference_module():
                 (sec, k)
 
 
-@pytest.mark.slow
-def test_housing_acceleration_is_recorded(tmp_path):
-    sc = short(scn.load(DEFAULT).with_overrides(model={"housing": True}), duration=0.05)
+def _line(x, fs, f0):
+    """Amplitude of the line nearest f0 (Hann window, peak within +-2 bins)."""
+    w = np.hanning(len(x))
+    spec = np.abs(np.fft.rfft((x - x.mean()) * w)) * 2 / w.sum()
+    f = np.fft.rfftfreq(len(x), 1 / fs)
+    j = int(np.argmin(np.abs(f - f0)))
+    return spec[j - 2:j + 3].max()
+
+
+def test_housing_cancels_the_in_phase_mesh_forces(tmp_path):
+    """Housing acceleration, default model (flexible housing).
+
+    With Z_s/N and Z_r/N integers the three equally spaced planets mesh in phase, so
+    their mesh forces at the mesh frequency point 120 deg apart and sum to zero on the
+    housing (Parker & Lin 2004): the housing sees at f_mesh far less than one planet's
+    mesh force alone would give it, although each mesh force has a strong f_mesh line.
+    """
+    sc = short(scn.load(DEFAULT), duration=0.2)
+    assert sc.data["model"]["housing"] is True
     path = simulate(sc, tmp_path / "housing.h5", progress=False)
+    f_mesh = frequencies(sc)["f_mesh"]
+    m_h = sc.data["gearbox"]["housing_mass"]
     with h5py.File(path, "r") as fh:
+        fs = fh.attrs["fs"]
         ax = fh["signals/housing_acceleration_x"][...]
+        ay = fh["signals/housing_acceleration_y"][...]
         assert fh["signals/housing_acceleration_x"].attrs["unit"] == "m/s^2"
+        mesh = fh["signals/mesh_force_sun"][...]
     assert np.all(np.isfinite(ax)) and np.std(ax) > 0
+    one_planet = _line(mesh[:, 0], fs, f_mesh) / m_h     # m/s^2 if it acted alone
+    assert one_planet > 0.01                    # measured: 0.026 m/s^2
+    for a in (ax, ay):                          # measured: 1e-4 .. 2.3e-4 m/s^2
+        assert _line(a, fs, f_mesh) < 0.02 * one_planet
 
 
 class _Exploding:

@@ -148,3 +148,12 @@ def test_localized_ball_fault_at_2fb_with_cage_sidebands(physics_runs):
     band = (f > 0.5 * fr["bsf2_c"]) & (f < 1.5 * fr["bsf2_c"])
     peak = f[band][np.argmax(a[band])]  # the strongest line around 2 f_b^c
     assert min(abs(peak - c) for c in lines) <= df, peak
+
+
+def test_study_runs_the_papers_model_prebuilt_by_codegen():
+    """Every study scenario uses the one variant ``python codegen/build.py`` prebuilds:
+    the paper's rigid-ground model with every fault kind."""
+    from epicycle.codegen.build import STANDARD_VARIANTS
+    from epicycle.simulation import scenario as scn
+    opts = {scn.options(sc) for _, sc in build_scenarios(full=True)}
+    assert opts == {STANDARD_VARIANTS["study"]}
