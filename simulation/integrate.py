@@ -9,7 +9,7 @@
   that keeps what was recorded.
 
 The default, ``dopri5``, is the Dormand-Prince 5(4) loop compiled into every variant
-(``codegen/templates/rk.c``): on the default model it is 4-6x faster than the best scipy
+(``codegen/templates/rk.c``): on the default model it is 6-8x faster than the best scipy
 path (``odeint``) and more accurate at the same tolerance, because the model is only
 mildly stiff (largest |lambda| 2.3e5 1/s, the pin and contact modes near 37 kHz, lightly
 damped) and the step is limited by stability at about 12 us, where a Python-level
