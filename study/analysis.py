@@ -11,7 +11,13 @@ carrier-load torsional mode; most likely their beat) far above the bearing lines
 Hilbert envelope of the IAS itself shows the bearing lines (measured on 1 s runs:
 LP+MED+EMD puts 73-74 Hz first in 6 of 8 cases; the plain envelope puts k n_b f_cg^c
 first for inner waviness, f_o^c/BPFO^c for the outer spall, 2 f_b^c and its cage sidebands
-for the ball spall; see the closing note of the study issue).
+for the ball spall; see the closing note of the study issue).  Re-measured with the
+compiled Dormand-Prince integrator on the study's 2 s records: the full pipeline now puts
+the right lines first for the three localized faults (f_o^c, BPFO^c; BPFI^c, 2 BPFI^c;
+f_cg^c, 2 f_b^c and its cage sidebands, also with white noise at 10 dB SNR added), but
+73.5 Hz first for the healthy case and for all four inner-waviness orders, and it agrees
+with the paper in 4 of 8 combined cases against 5 of 8 for the plain envelope; so the
+plain envelope stays the study's default.
 
 For each combined fault, the coherence between its envelope signal and the envelope
 signal of each of its single faults is read at that single fault's characteristic lines
