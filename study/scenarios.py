@@ -112,8 +112,9 @@ def build_scenarios(full: bool = False, *, duration: float | None = None,
         data = {"base": "default", "scenario": {"name": d["id"].replace("-", "_"),
                                                 "description": d["group"]},
                 # the paper's model: every fault kind compiled in (one variant for all),
-                # and no housing body (the paper's gearbox stands on rigid ground; its
-                # signal is the carrier IAS, which the housing barely touches)
+                # and no housing body (the paper's gearbox stands on rigid ground; with
+                # the housing the same IAS lines appear, but some amplitudes change by up
+                # to 2x, so the study would no longer be the paper's system)
                 "model": {"variant": "all-faults", "housing": False}, "faults": d["faults"]}
         if sim:
             data["simulation"] = sim

@@ -73,7 +73,7 @@ def test_oscillator_against_closed_form(oscillator, method, order):
     y0 = np.zeros(len(states))
     y0[ix] = 1e-3
     t = np.linspace(0.0, 0.5, 501)                 # 16 periods
-    errors = []
+    errors, steps = [], []
     for rtol in (1e-5, 1e-7, 1e-9):
         atol = np.full(len(states), rtol * 1e-3)
         rk = mod.RungeKutta(method, 0.0, y0, p, rtol, atol)
@@ -81,12 +81,18 @@ def test_oscillator_against_closed_form(oscillator, method, order):
         assert status == 0 and Y.shape == (t.size, len(states))
         err = np.max(np.abs(Y[:, ix] - exact(t, 1e-3, 0.0))) / 1e-3
         errors.append(err)
-        # the dense output between steps, not only the step ends: sampled every 1 ms
-        # while the steps are longer than that at the loose tolerances
+        steps.append(rk.stats["naccept"])
     assert errors[0] < 1e-3
     assert errors[2] < errors[1] < errors[0]
-    # global error ~ tol^(p/(p+1)): two decades of tolerance gain well over a decade
-    assert errors[0] / errors[2] > 10 ** (2 * 0.6 * order / (order + 1))
+    # four decades of tolerance: the global error of an error-per-step controller falls at
+    # least as tol^(p/(p+1)) (10^3.3 for dopri5, 10^3 for bs23); measured ~1e4 for both
+    assert errors[0] / errors[2] > 10 ** (4 * order / (order + 1))
+    # and stays near the tolerance (measured: 3.2 rtol for dopri5, 23 rtol for bs23)
+    assert all(e < 50 * r for e, r in zip(errors, (1e-5, 1e-7, 1e-9)))
+    if method == "dopri5":
+        # at 1e-5 the steps (2.1 ms on average) are longer than the 1 ms sampling, so
+        # these samples come from the dense output between steps, not the step ends
+        assert steps[0] < t.size - 1
 
 
 @pytest.fixture(scope="module")
@@ -109,6 +115,9 @@ def test_compiled_loop_matches_scipy_same_formulas(gearbox, method, peer):
                     t_eval=t)
     ref = solve_ivp(model.rhs, (0, t[-1]), y0, method="DOP853", rtol=1e-12, atol=atol * 1e-5,
                     args=(p,), t_eval=t)
+    # measured: identical evaluation counts (4232, 2891), errors equal to 7 digits (106,
+    # 834 atol) and differences of 2e-5 and 0.07 atol; the bounds leave room for the
+    # round-off of a different summation order to change a step decision
     assert abs(rk.stats["nfev"] - sol.nfev) <= 0.02 * sol.nfev
     err_c = np.max(np.abs(Y - ref.y.T) / atol)
     err_s = np.max(np.abs(sol.y.T - ref.y.T) / atol)
