@@ -1,9 +1,11 @@
 """Content hashes, the generated-code folder, and the staleness check.
 
-A variant's key hashes: the model sources that shape the equations, the code generator
-and its templates, the generator version and the variant's structural options.  The
-per-file hashes are kept in the variant's ``meta.json`` so that a stale module can say
-which file changed.
+A variant's key hashes: every Python source under ``model/`` and ``codegen/`` (found by
+glob, so that a new module is never missed), the shared kinematics
+(``epicycle/kinematics.py``, which the bearing's cage and spin angles come from), the
+templates, the generator version and the variant's structural options.  The per-file
+hashes are kept in the variant's ``meta.json`` so that a stale module can say which file
+changed.
 """
 
 from __future__ import annotations
@@ -19,11 +21,8 @@ _ROOT = Path(__file__).resolve().parent.parent
 MODEL_DIR = _ROOT / "model"
 CODEGEN_DIR = Path(__file__).resolve().parent
 
-#: model modules that shape the equations (numeric helpers such as reference values or
-#: analyses are not part of the key: changing them never changes generated code)
-MODEL_SOURCES = ("symbols.py", "frame.py", "component.py", "bodies.py", "connections.py",
-                 "bearing.py", "faults.py", "assembly.py", "backend.py", "planetary.py")
-CODEGEN_SOURCES = ("generate.py", "printer.py", "compile.py", "cache.py")
+SHARED_SOURCES = ("epicycle/kinematics.py",)
+"""Sources outside ``model/`` and ``codegen/`` that the model imports."""
 REBUILD_COMMAND = "python codegen/build.py"
 
 
@@ -32,8 +31,10 @@ class StaleModuleError(ImportError):
 
 
 def source_files() -> dict[str, Path]:
-    files = {f"model/{n}": MODEL_DIR / n for n in MODEL_SOURCES}
-    files.update({f"codegen/{n}": CODEGEN_DIR / n for n in CODEGEN_SOURCES})
+    """Every file the generated code can depend on, keyed by its path in the repository."""
+    files = {f"model/{p.name}": p for p in sorted(MODEL_DIR.glob("*.py"))}
+    files.update({f"codegen/{p.name}": p for p in sorted(CODEGEN_DIR.glob("*.py"))})
+    files.update({n: _ROOT / n for n in SHARED_SOURCES})
     for p in sorted((CODEGEN_DIR / "templates").iterdir()):
         if p.is_file():
             files[f"codegen/templates/{p.name}"] = p

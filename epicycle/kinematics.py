@@ -1,11 +1,16 @@
-"""Rolling-bearing and planetary kinematics: characteristic frequencies (Hz).
+"""Rolling-bearing and planetary kinematics: speed ratios and characteristic frequencies.
 
-Pure functions with no dependence on the model, shared by the simulation stage (the
-``epicycle frequencies`` command) and the DSP stage (fault bands of measured data).
+The one source of kinematics of the project.  The symbolic planet bearing
+(:mod:`epicycle.model.bearing`) takes its cage and spin factors from :func:`cage_factor`
+and :func:`spin_factor`, the operating point (:mod:`epicycle.simulation`) its speeds
+from :func:`gear_speeds`, the line catalogue (:mod:`epicycle.lines`) and the DSP stage
+(fault bands of measured data) their frequencies from :func:`planetary_frequencies` and
+:func:`bearing_frequencies`.  Nothing here depends on the model.
 
 Conventions: ``gamma = D_b cos(alpha) / D_p``; speeds are signed rotation frequencies
 of the inner race, the outer race and the cage; every defect frequency is the magnitude
-of a relative speed times the number of events per relative revolution.
+of a relative speed times the number of events per relative revolution.  The factor
+functions accept floats or sympy expressions (they only use ``+ - * /``).
 """
 
 from __future__ import annotations
@@ -20,6 +25,27 @@ CATALOGUE = {
 """Catalogue bearings: (ball diameter m, pitch diameter m, balls).  6205: the CWRU
 drive-end bearing (shared/data/cwru/README.md); 6204: 8 balls of 5/16 in on a 33.5 mm
 pitch circle (SKF catalogue dimensions, widely used in the diagnostics literature)."""
+
+
+def gamma_ratio(d_ball, d_pitch, cos_alpha=1.0):
+    """``gamma = D_b cos(alpha) / D_p`` (pass ``cos(alpha)``, a float or an expression)."""
+    return d_ball * cos_alpha / d_pitch
+
+
+def cage_factor(gamma, *, inner_fixed: bool = True):
+    """Cage speed per unit speed of the turning race (paper eq. 13).
+
+    ``f_cage = (1 - gamma)/2 f_i + (1 + gamma)/2 f_o``; with the inner race fixed (a
+    planet bearing seen from the carrier) the cage turns at ``(1 + gamma)/2`` of the outer
+    race (eq. 30), with the outer race fixed at ``(1 - gamma)/2`` of the inner race.
+    """
+    return (1 + gamma) / 2 if inner_fixed else (1 - gamma) / 2
+
+
+def spin_factor(d_ball, d_pitch, gamma):
+    """Ball spin relative to the cage per unit race-to-race speed (eq. 31):
+    ``D_p / (2 D_b) (1 - gamma^2)``."""
+    return d_pitch / (2 * d_ball) * (1 - gamma ** 2)
 
 
 @dataclass(frozen=True)
@@ -43,6 +69,17 @@ class BearingFrequencies:
 
     def as_dict(self):
         return asdict(self)
+
+
+def _check_geometry(d_ball, d_pitch, n_balls):
+    for name, val in (("d_ball", d_ball), ("d_pitch", d_pitch)):
+        if not (isinstance(val, (int, float)) and not isinstance(val, bool)
+                and math.isfinite(val) and val > 0):
+            raise ValueError(f"{name} = {val!r} must be a positive finite number")
+    if d_ball >= d_pitch:
+        raise ValueError(f"d_ball = {d_ball!r} must be smaller than d_pitch = {d_pitch!r}")
+    if not (isinstance(n_balls, int) and not isinstance(n_balls, bool) and n_balls >= 1):
+        raise ValueError(f"n_balls = {n_balls!r} must be a positive integer")
 
 
 def bearing_frequencies(d_ball: float, d_pitch: float, n_balls: int, *, f_inner: float = 0.0,
@@ -69,17 +106,14 @@ def bearing_frequencies(d_ball: float, d_pitch: float, n_balls: int, *, f_inner:
     With the outer race fixed this gives the textbook fixed-axis factors; with the inner
     race fixed (a planet bearing seen from the carrier) eqs. 30-34.
     """
-    for name, val in (("d_ball", d_ball), ("d_pitch", d_pitch)):
-        if not (isinstance(val, (int, float)) and math.isfinite(val) and val > 0):
-            raise ValueError(f"{name} = {val!r} must be a positive finite number")
-    if d_ball >= d_pitch:
-        raise ValueError(f"d_ball = {d_ball!r} must be smaller than d_pitch = {d_pitch!r}")
-    if not (isinstance(n_balls, int) and n_balls >= 1):
-        raise ValueError(f"n_balls = {n_balls!r} must be a positive integer")
-    g = d_ball * math.cos(contact_angle) / d_pitch
-    f_cage = 0.5 * (1 - g) * f_inner + 0.5 * (1 + g) * f_outer
+    _check_geometry(d_ball, d_pitch, n_balls)
+    for name, val in (("f_inner", f_inner), ("f_outer", f_outer)):
+        if not math.isfinite(val):
+            raise ValueError(f"{name} = {val!r} must be a finite frequency (Hz)")
+    g = gamma_ratio(d_ball, d_pitch, math.cos(contact_angle))
+    f_cage = cage_factor(g, inner_fixed=False) * f_inner + cage_factor(g) * f_outer
     rel = abs(f_outer - f_inner)
-    spin = d_pitch / (2 * d_ball) * (1 - g * g) * rel
+    spin = spin_factor(d_ball, d_pitch, g) * rel
     ref = 0.0 if f_ref is None else f_ref
     return BearingFrequencies(cage=abs(f_cage - ref), ball_spin=spin, bsf2=2 * spin,
                               bpfo=n_balls * abs(f_outer - f_cage),
@@ -93,8 +127,47 @@ def fixed_axis_factors(d_ball, d_pitch, n_balls, contact_angle=0.0) -> BearingFr
 
 
 @dataclass(frozen=True)
+class GearSpeeds:
+    """Rotation speeds of a single-stage planetary (any unit, signed, fixed frame).
+
+    ``planet_rel`` is the planet's speed relative to the carrier (the outer race of a
+    planet bearing relative to its inner race); ``sun_rel`` the sun's.
+    """
+
+    carrier: float
+    sun: float
+    planet: float
+    ring: float
+    planet_rel: float
+    sun_rel: float
+
+
+def gear_speeds(carrier: float, z_sun: int, z_planet: int, z_ring: int,
+                ring: float = 0.0) -> GearSpeeds:
+    """Willis' equation for a planetary with ``z_ring = z_sun + 2 z_planet``.
+
+    Relative to the carrier the train is an ordinary gear train: the planet turns at
+    ``-(Z_r/Z_p)(w_c - w_r)`` (paper-notes item 6), the sun at ``+(Z_r/Z_s)(w_c - w_r)``.
+    """
+    for name, z in (("z_sun", z_sun), ("z_planet", z_planet), ("z_ring", z_ring)):
+        if not (isinstance(z, (int, float)) and not isinstance(z, bool) and z > 0):
+            raise ValueError(f"tooth number {name} = {z!r} must be > 0")
+    rel = carrier - ring
+    planet_rel = -(z_ring / z_planet) * rel
+    sun_rel = (z_ring / z_sun) * rel
+    return GearSpeeds(carrier=carrier, sun=carrier + sun_rel, planet=carrier + planet_rel,
+                      ring=ring, planet_rel=planet_rel, sun_rel=sun_rel)
+
+
+def carrier_speed_for_outer_race(outer_race_rel: float, z_planet: int, z_ring: int) -> float:
+    """Carrier speed that turns the planet (outer race) at ``|outer_race_rel|`` relative
+    to the carrier, ring fixed: ``w_c = w_o^c Z_p / Z_r``."""
+    return abs(outer_race_rel) * z_planet / z_ring
+
+
+@dataclass(frozen=True)
 class PlanetaryFrequencies:
-    """Characteristic frequencies of a planet bearing seen from the carrier (Hz).
+    """Characteristic frequencies of a planet bearing and its gears seen from the carrier (Hz).
 
     Keys follow the ``epicycle frequencies --json`` output.
     """
@@ -108,6 +181,7 @@ class PlanetaryFrequencies:
     bpfi_c: float    # inner race defect (eq. 33)
     bsf2_c: float    # ball defect, 2 f_b^c (eq. 34)
     f_mesh: float    # gear mesh frequency Z_r f_c
+    f_s_c: float     # sun relative to the carrier, (Z_r/Z_s) f_c
 
     def as_dict(self):
         return asdict(self)
@@ -115,19 +189,21 @@ class PlanetaryFrequencies:
 
 def planetary_frequencies(f_carrier: float, z_ring: int, z_planet: int, d_ball: float,
                           d_pitch: float, n_balls: int, contact_angle: float = 0.0,
-                          f_ring: float = 0.0) -> PlanetaryFrequencies:
+                          f_ring: float = 0.0, z_sun: int | None = None) -> PlanetaryFrequencies:
     """Planet-bearing frequencies for a planetary with a fixed (or turning) ring.
 
     The planet's speed relative to the carrier is ``-(Z_r/Z_p)(f_c - f_r)``; the inner
     race is fixed to the carrier, so in the carrier frame it is stationary
-    (paper-notes item 6).
+    (paper-notes item 6).  ``z_sun`` defaults to ``z_ring - 2 z_planet``.
     """
-    if not (z_ring > 0 and z_planet > 0):
-        raise ValueError(f"tooth numbers z_ring = {z_ring!r}, z_planet = {z_planet!r} must be > 0")
-    f_o_rel = -(z_ring / z_planet) * (f_carrier - f_ring)
-    b = bearing_frequencies(d_ball, d_pitch, n_balls, f_inner=0.0, f_outer=f_o_rel,
+    if z_sun is None:
+        z_sun = z_ring - 2 * z_planet
+    if not math.isfinite(f_carrier):
+        raise ValueError(f"f_carrier = {f_carrier!r} must be a finite frequency (Hz)")
+    sp_ = gear_speeds(f_carrier, z_sun, z_planet, z_ring, f_ring)
+    b = bearing_frequencies(d_ball, d_pitch, n_balls, f_inner=0.0, f_outer=sp_.planet_rel,
                             contact_angle=contact_angle)
     return PlanetaryFrequencies(
-        f_c=abs(f_carrier), f_o=abs(f_carrier + f_o_rel), f_o_c=abs(f_o_rel), f_cg_c=b.cage,
+        f_c=abs(f_carrier), f_o=abs(sp_.planet), f_o_c=abs(sp_.planet_rel), f_cg_c=b.cage,
         f_b_c=b.ball_spin, bpfo_c=b.bpfo, bpfi_c=b.bpfi, bsf2_c=b.bsf2,
-        f_mesh=abs(z_ring * (f_carrier - f_ring)))
+        f_mesh=abs(z_ring * (f_carrier - f_ring)), f_s_c=abs(sp_.sun_rel))

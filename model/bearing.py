@@ -24,6 +24,8 @@ from __future__ import annotations
 
 import sympy as sp
 
+from epicycle.kinematics import cage_factor, gamma_ratio, spin_factor
+
 from .component import Connection, Deflection, ModelError, Output
 from .faults import Fault
 
@@ -73,7 +75,7 @@ class BallBearing(Connection):
 
     # kinematics -----------------------------------------------------------------------
     def gamma(self):
-        return self.d_ball / self.d_pitch * sp.cos(self.contact_angle)
+        return gamma_ratio(self.d_ball, self.d_pitch, sp.cos(self.contact_angle))
 
     def outer_angle(self):
         """Rotation of the outer race relative to the carrier, rad."""
@@ -81,13 +83,12 @@ class BallBearing(Connection):
 
     def ball_angle(self, j):
         """Angular position of ball ``j`` (0-based) in the carrier frame, rad."""
-        kappa = (1 + self.gamma()) / 2
+        kappa = cage_factor(self.gamma())  # eq. 30, inner race fixed to the carrier
         return 2 * sp.pi * j / self.n_balls + kappa * self.outer_angle() + self.cage0
 
     def spin_angle(self):
         """Ball spin relative to the cage, rad (eq. 31 integrated)."""
-        g = self.gamma()
-        return self.d_pitch / (2 * self.d_ball) * (1 - g ** 2) * self.outer_angle()
+        return spin_factor(self.d_ball, self.d_pitch, self.gamma()) * self.outer_angle()
 
     def approach(self, j, frame=None):
         phi = self.ball_angle(j)

@@ -123,10 +123,22 @@ def _atol(model, scale=1.0):
     return out * scale
 
 
-def integrate(model, p, y0, *, t_start: float, t_end: float, record_from: float, fs: float,
-              method: str = "dopri5", rtol: float = 1e-6, atol_scale: float = 1.0,
-              chunk: float = 0.05, progress: bool = True, max_step: float | None = None):
-    """Integrate from ``t_start`` to ``t_end`` recording at ``fs`` from ``record_from``.
+def integrate(model, p, y0, *, t_start: float, t_end: float, record_from: float | None = None,
+              fs: float | None = None, t_record=None, sink=None, method: str = "dopri5",
+              rtol: float = 1e-6, atol_scale: float = 1.0, chunk: float = 0.05,
+              progress: bool = True, max_step: float | None = None):
+    """Integrate from ``t_start`` to ``t_end``, recording the state at given times.
+
+    Parameters
+    ----------
+    record_from, fs : float
+        Record at ``fs`` (Hz) from ``record_from`` (s) to ``t_end``; or give
+    t_record : array_like
+        Explicit, increasing recording times within ``[t_start, t_end]``.
+    sink : callable, optional
+        ``sink(t_block, y_block)`` receives the recorded samples chunk by chunk (e.g. a
+        :class:`~epicycle.simulation.recording.SignalRecorder`); the result then holds
+        no samples of its own.  Without a sink the samples are returned.
 
     Returns
     -------
@@ -134,12 +146,22 @@ def integrate(model, p, y0, *, t_start: float, t_end: float, record_from: float,
     Raises
     ------
     SimulationError
-        With ``.result`` holding the samples recorded before the failure.
+        With ``.result`` holding the samples recorded before the failure (and the sink
+        holding every block it received).
     """
     if method not in INTEGRATORS:
         raise ValueError(f"integrator {method!r} is not one of {INTEGRATORS}")
-    n_rec = int(round((t_end - record_from) * fs))
-    t_rec = record_from + np.arange(n_rec) / fs
+    if t_record is None:
+        if record_from is None or fs is None:
+            raise ValueError("give t_record, or record_from and fs")
+        n_rec = int(round((t_end - record_from) * fs))
+        t_rec = record_from + np.arange(n_rec) / fs
+    else:
+        t_rec = np.asarray(t_record, dtype=float)
+        if t_rec.ndim != 1 or (t_rec.size and (np.any(np.diff(t_rec) <= 0) or t_rec[0] < t_start
+                                              or t_rec[-1] > t_end + 1e-12)):
+            raise ValueError("t_record must be increasing and lie within [t_start, t_end]")
+        n_rec = t_rec.size
     atol = _atol(model, atol_scale)
     stats = {"nfev": 0, "njev": 0, "nlu": 0, "chunks": 0, "method": method, "rtol": rtol,
              "atol_scale": atol_scale}
@@ -153,8 +175,17 @@ def integrate(model, p, y0, *, t_start: float, t_end: float, record_from: float,
         bar = tqdm(total=round(t_end - t_start, 6), unit="s(sim)", desc=method,
                    bar_format="{desc}: {n:.3f}/{total:.3f} s simulated [{elapsed}<{remaining}, "
                               "{rate_fmt}]", mininterval=1.0)
-    ys = np.empty((n_rec, model.n_states))
+    ys = np.empty((0 if sink is not None else n_rec, model.n_states))
     filled = 0
+
+    def store(block):
+        nonlocal filled
+        if sink is not None:
+            sink(t_rec[filled:filled + len(block)], block)
+        else:
+            ys[filled:filled + len(block)] = block
+        filled += len(block)
+
     t = t_start
     y = np.asarray(y0, dtype=float).copy()
     wall0 = time.perf_counter()
@@ -177,8 +208,9 @@ def integrate(model, p, y0, *, t_start: float, t_end: float, record_from: float,
                 stats["nfev"], stats["naccept"], stats["nreject"] = (
                     st["nfev"], st["naccept"], st["nreject"])
                 if status != 0 or not np.all(np.isfinite(yrec)):
-                    ys[filled:filled + len(yrec)] = yrec
-                    filled += len(yrec)
+                    good = np.all(np.isfinite(yrec), axis=1)
+                    n_good = int(np.argmin(good)) if not np.all(good) else len(yrec)
+                    store(yrec[:n_good])
                     t = rk.t
                     why = model.module.RK_STATUS.get(status, "non-finite state")
                     raise SimulationError(f"{method} stopped at t = {rk.t:.6g} s: {why}")
@@ -216,8 +248,7 @@ def integrate(model, p, y0, *, t_start: float, t_end: float, record_from: float,
                 keep = np.isin(sol.t, teval)
                 yrec = sol.y[:, keep].T
                 y = sol.y[:, -1]
-            ys[filled:filled + len(yrec)] = yrec
-            filled += len(yrec)
+            store(yrec)
             stats["chunks"] += 1
             if bar is not None:
                 bar.update(round(t1 - t, 6))
@@ -225,11 +256,12 @@ def integrate(model, p, y0, *, t_start: float, t_end: float, record_from: float,
     except SimulationError as exc:
         stats.update(wall_s=time.perf_counter() - wall0, t_reached=t)
         exc.result = RunResult(t_rec[:filled], ys[:filled], False, str(exc), stats)
+        exc.result.stats["samples"] = filled
         raise
     finally:
         if bar is not None:
             bar.close()
-    stats.update(wall_s=time.perf_counter() - wall0, t_reached=t)
+    stats.update(wall_s=time.perf_counter() - wall0, t_reached=t, samples=filled)
     return RunResult(t_rec[:filled], ys[:filled], True, "complete", stats)
 
 

@@ -14,8 +14,9 @@ from pathlib import Path
 import numpy as np
 
 import epicycle
-from epicycle.kinematics import planetary_frequencies
+from epicycle.kinematics import carrier_speed_for_outer_race, planetary_frequencies
 
+from . import recording
 from . import scenario as scn
 from .integrate import SimulationError, integrate, kinematic_state, likely_cause, static_equilibrium
 from .output import signals_from_states, write_result
@@ -58,10 +59,27 @@ def frequencies(sc: scn.Scenario) -> dict:
     d = sc.data
     g = d["gearbox"]
     geo = scn.geometry(d["bearing"])
-    omega_c = d["operating"]["outer_race_speed"] * g["z_planet"] / g["z_ring"]
+    omega_c = carrier_speed_for_outer_race(d["operating"]["outer_race_speed"], g["z_planet"],
+                                           g["z_ring"])
     f = planetary_frequencies(omega_c / (2 * np.pi), g["z_ring"], g["z_planet"], geo.d_ball,
-                              geo.d_pitch, geo.n_balls, geo.contact_angle)
+                              geo.d_pitch, geo.n_balls, geo.contact_angle, z_sun=g["z_sun"])
     return f.as_dict()
+
+
+def recording_plan(model, p, y0, fs: float, oversample) -> dict:
+    """Internal rate and anti-alias filter of a run (see :mod:`.recording`).
+
+    ``oversample = "auto"`` takes the smallest factor for which nothing below the highest
+    natural frequency of the model linearised at ``y0`` folds into the output band.
+    """
+    f_top = recording.highest_natural_frequency(model.jac(0.0, y0, p))
+    q = recording.oversampling_factor(f_top, fs) if oversample == "auto" else int(oversample)
+    filt = recording.design(q)
+    return {"filter": filt, "q": q, "f_top": f_top, "margin": filt.half / fs,
+            "info": {"fs": float(fs), "oversample": q, "internal_rate": float(q * fs),
+                     "highest_natural_frequency": f_top, "filter": filt.description,
+                     "taps": int(filt.taps.size),
+                     "stopband_attenuation_db": recording.achieved_attenuation_db(filt)}}
 
 
 def simulate(sc: scn.Scenario, out_path, *, duration: float | None = None, progress: bool = True,
@@ -89,36 +107,56 @@ def simulate(sc: scn.Scenario, out_path, *, duration: float | None = None, progr
         sim["rtol"] = float(rtol)
     opts, values, tables, model, p = prepare(sc, variant)
     t_wall = time.perf_counter()
-    y_kin = kinematic_state(model, values)
-    y0, eq = static_equilibrium(model, p, y_kin)
     run_in, dur, fs = sim["run_in"], sim["duration"], sim["fs"]
+    y_kin = kinematic_state(model, values)
+    y_eq, _ = static_equilibrium(model, p, y_kin)
+    plan = recording_plan(model, p, y_eq, fs, sim.get("oversample", "auto"))
+    q, half = plan["q"], plan["filter"].half
+    # output samples n = 0..n_out-1 at run_in + n/fs; the filter needs `half` output
+    # periods of internal samples on each side, so the run starts early enough (from a
+    # static equilibrium at that time) and ends that much after the record
+    n_out = int(round(dur * fs))
+    t_first = run_in - half / fs
+    t_start = min(0.0, t_first)
+    y0, eq = (y_eq, _) if t_start == 0.0 else static_equilibrium(model, p, y_kin, t0=t_start)
+    n_int = (n_out - 1 + 2 * half) * q + 1
+    t_int = t_first + np.arange(n_int) / (q * fs)
+    recorder = recording.SignalRecorder(lambda t, ys: signals_from_states(model, t, ys, p),
+                                        plan["filter"], n_out, keep_state=save_state)
     attrs = {"package_version": epicycle.__version__, "scenario_name": sc.name,
              "scenario_hash": sc.content_hash, "scenario_toml": sc.to_toml(),
              "model_hash": model.meta["model_hash"], "module": model.meta["module"],
              "model_options": opts.as_dict(), "fs": float(fs), "run_in": float(run_in),
-             "duration": float(dur), "equilibrium": eq, "frequencies": frequencies(sc)}
+             "duration": float(dur), "equilibrium": eq, "frequencies": frequencies(sc),
+             "recording": plan["info"]}
+    t_out = run_in + np.arange(n_out) / fs
     try:
-        res = integrate(model, p, y0, t_start=0.0, t_end=run_in + dur, record_from=run_in,
-                        fs=fs, method=sim["integrator"], rtol=sim["rtol"],
+        res = integrate(model, p, y0, t_start=t_start, t_end=float(t_int[-1]), t_record=t_int,
+                        sink=recorder, method=sim["integrator"], rtol=sim["rtol"],
                         chunk=sim.get("chunk", 0.05), progress=progress,
                         max_step=sim.get("max_step"))
     except SimulationError as exc:
         part = exc.result
-        cause = likely_cause(model, part.y[-1] if len(part.y) else y0)
+        cause = likely_cause(model, recorder.last_state if recorder.last_state is not None
+                             else y0)
+        signals, state = recorder.result()
+        n = recorder.samples
         attrs.update(complete=False, message=f"{exc}; likely cause: {cause}",
                      t_reached=float(part.stats.get("t_reached", 0.0)), integrator=part.stats)
-        write_result(out_path, t=part.t - run_in, signals=signals_from_states(model, part.t,
-                                                                               part.y, p),
-                     attrs=attrs)
-        raise SimulationError(f"{sc.name}: {exc}; likely cause: {cause}. The {len(part.t)} "
+        write_result(out_path, t=t_out[:n] - run_in, signals=signals, attrs=attrs,
+                     state=state if save_state else None,
+                     state_names=model.states if save_state else None)
+        raise SimulationError(f"{sc.name}: {exc}; likely cause: {cause}. The {n} "
                               f"samples recorded up to there are in {out_path} "
                               "(complete = False)", part) from None
     res.stats["wall_total_s"] = time.perf_counter() - t_wall
     attrs.update(complete=True, message=res.message, t_reached=float(res.stats["t_reached"]),
                  integrator=res.stats)
-    signals = signals_from_states(model, res.t, res.y, p)
-    return write_result(out_path, t=res.t - run_in, signals=signals, attrs=attrs,
-                        state=res.y if save_state else None,
+    signals, state = recorder.result()
+    if recorder.samples != n_out:  # pragma: no cover - a bookkeeping error, never expected
+        raise RuntimeError(f"recorder produced {recorder.samples} of {n_out} samples")
+    return write_result(out_path, t=t_out - run_in, signals=signals, attrs=attrs,
+                        state=state if save_state else None,
                         state_names=model.states if save_state else None)
 
 

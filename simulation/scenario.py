@@ -53,7 +53,7 @@ SCHEMA = {
                   "load_inertia": _NUM, "input_shaft_stiffness": _NUM,
                   "output_shaft_stiffness": _NUM, "speed_loop_bandwidth": _NUM},
     "simulation": {"run_in": _NUM, "duration": _NUM, "fs": _NUM, "integrator": str,
-                   "rtol": _NUM, "chunk": _NUM, "max_step": _NUM},
+                   "rtol": _NUM, "chunk": _NUM, "max_step": _NUM, "oversample": (int, str)},
     "parameters": None,  # raw model parameters, SI
 }
 FAULT_KEYS = {
@@ -126,6 +126,8 @@ def from_dict(data: dict, source: str = "<dict>", base_dir: Path | None = None) 
 
 
 def _type_ok(v, t):
+    if isinstance(t, tuple) and t is not _NUM:
+        return any(_type_ok(v, x) for x in t)
     if t is _NUM:
         return isinstance(v, _NUM) and not isinstance(v, bool)
     if t is int:
@@ -153,7 +155,9 @@ def validate(data: dict, source: str = "<dict>") -> None:
             if k not in keys:
                 err(f"{sec}.{k}", v, f"unknown key (allowed: {sorted(keys)})")
             if not _type_ok(v, keys[k]):
-                err(f"{sec}.{k}", v, f"must be of type {getattr(keys[k], '__name__', 'number')}")
+                tname = (" or ".join(x.__name__ for x in keys[k]) if isinstance(keys[k], tuple)
+                         and keys[k] is not _NUM else getattr(keys[k], "__name__", "number"))
+                err(f"{sec}.{k}", v, f"must be of type {tname}")
             if keys[k] is _NUM and not math.isfinite(v):
                 err(f"{sec}.{k}", v, "must be finite")
     required = {
@@ -229,6 +233,13 @@ def validate(data: dict, source: str = "<dict>") -> None:
         err("simulation.rtol", s["rtol"], "must be in [1e-12, 1e-2]")
     if s["duration"] * s["fs"] < 64:
         err("simulation.duration * fs", s["duration"] * s["fs"], "must give >= 64 samples")
+    if "oversample" in s:
+        ov = s["oversample"]
+        if isinstance(ov, str) and ov != "auto":
+            err("simulation.oversample", ov, "must be \"auto\" or an integer >= 1")
+        if isinstance(ov, int) and not 1 <= ov <= 64:
+            err("simulation.oversample", ov, "must be \"auto\" or an integer in 1..64 "
+                "(1: point samples, aliasing allowed)")
     faults = data.get("faults", [])
     if not isinstance(faults, list):
         err("faults", faults, "must be an array of tables [[faults]]")

@@ -115,7 +115,11 @@ def test_short_run_of_each_fault_kind(kind, tmp_path):
     with h5py.File(path, "r") as fh:
         assert fh.attrs["complete"]
         assert np.all(np.isfinite(fh["signals/carrier_speed"][...]))
-        assert np.all(fh["signals/bearing_contact_force"][...] >= 0)
+        force = fh["signals/bearing_contact_force"][...]
+    # recorded signals are band-limited (anti-alias FIR, simulation/recording.py): where a
+    # ball leaves the load zone or meets a spall its force rings slightly below zero;
+    # measured at most 0.9 % of the peak ball load (ball spall), bound 2 %
+    assert force.min() >= -0.02 * force.max()
 
 
 def _bad(**change):
