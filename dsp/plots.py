@@ -75,6 +75,49 @@ def plot_envelope_spectrum(f, amplitude, faults=(), *, ranking=None, fmax=None, 
     return _finish(fig, path)
 
 
+def plot_line_spectrum(f, amplitude, marks=None, *, floor=None, fmax=None, fmin=0.0, title="",
+                       path=None, unit="amplitude", labels=None):
+    """A spectrum in dB with marked positions (e.g. the lines a reading uses).
+
+    Parameters
+    ----------
+    marks : dict, optional
+        ``{label: [Hz, ...]}``; each set is drawn as small triangles on the spectrum.
+    floor : float, optional
+        A reference level (e.g. the spectrum's median) drawn as a dotted line.
+    labels : list of (Hz, str), optional
+        Text annotations (e.g. the formulas of the strongest lines).
+    """
+    fig, ax = plt.subplots(figsize=(9, 3.6), constrained_layout=True)
+    f = np.asarray(f, dtype=float)
+    a = np.asarray(amplitude, dtype=float)
+    fmax = fmax or f[-1]
+    keep = (f >= fmin) & (f <= fmax)
+    ref = float(np.max(a[keep])) if np.any(keep) and np.max(a[keep]) > 0 else 1.0
+    db = 20 * np.log10(np.maximum(a, ref * 1e-8) / ref)
+    ax.plot(f[keep], db[keep], lw=0.6, color="k", label="spectrum")
+    if floor is not None and floor > 0:
+        ax.axhline(20 * np.log10(floor / ref), color="0.5", ls=":", lw=1, label="floor (median)")
+    for i, (label, pos) in enumerate((marks or {}).items()):
+        pos = np.asarray([p for p in pos if fmin <= p <= fmax], dtype=float)
+        if pos.size == 0:
+            continue
+        j = np.clip(np.round((pos - f[0]) / (f[1] - f[0])).astype(int), 0, f.size - 1)
+        ax.plot(pos, db[j] + 3, "v", ms=4, color=_color(label, i), label=f"{label} ({pos.size})")
+    for hz, text in labels or []:
+        if fmin <= hz <= fmax:
+            j = int(np.clip(round((hz - f[0]) / (f[1] - f[0])), 0, f.size - 1))
+            ax.annotate(text, (hz, db[j]), xytext=(3, 4), textcoords="offset points", fontsize=6,
+                        rotation=60, color="0.25")
+    ax.set_xlim(fmin, fmax)
+    ax.set_ylim(max(-100.0, float(np.min(db[keep])) - 3) if np.any(keep) else -100, 12)
+    ax.set_xlabel("frequency (Hz)")
+    ax.set_ylabel(f"{unit} (dB re strongest)")
+    ax.set_title(title, fontsize=10)
+    ax.legend(loc="upper right", fontsize=7)
+    return _finish(fig, path)
+
+
 def plot_coherence(res, reading=None, *, thresholds=(0.65, 0.85), fmax=None, title="",
                    path=None):
     """Coherence against frequency, thresholds, chance level and characteristic positions."""

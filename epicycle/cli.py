@@ -104,6 +104,10 @@ def main(argv=None) -> int:
     args = make_parser().parse_args(argv)
     try:
         return args.func(args)
+    except BrokenPipeError:  # output piped into a reader that stopped (e.g. `| head`)
+        import os
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except (ValueError, FileNotFoundError, RuntimeError) as exc:
         print(f"epicycle {args.command}: error: {exc}", file=sys.stderr)
         return 2

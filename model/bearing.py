@@ -43,7 +43,8 @@ class BallBearing(Connection):
     n_balls : int
         Number of balls (structural).
     k_b, clearance, d_ball, d_pitch, contact_angle, cage0 : Symbol
-        Combined ball stiffness (N/m^1.5), radial clearance (m), ball diameter (m),
+        Combined ball stiffness (N/m^1.5), free radial travel ``c`` from the centred
+        position (m; eq. 11: half the radial internal clearance), ball diameter (m),
         pitch diameter (m), contact angle (rad), initial cage angle (rad).
     faults : list of Fault
     """
@@ -56,7 +57,8 @@ class BallBearing(Connection):
         self.inner, self.outer, self.planet, self.carrier = inner, outer, planet, carrier
         self.n_balls = n_balls
         self.k_b = self.declare(k_b, "N/m^1.5", "combined ball-race Hertz stiffness (eq. 17)")
-        self.clearance = self.declare(clearance, "m", "radial clearance")
+        self.clearance = self.declare(clearance, "m", "free radial travel c from the centred "
+                                      "position (half the radial internal clearance)")
         self.d_ball = self.declare(d_ball, "m", "ball diameter D_b")
         self.d_pitch = self.declare(d_pitch, "m", "pitch diameter D_p")
         self.contact_angle = self.declare(contact_angle, "rad", "contact angle alpha_0")

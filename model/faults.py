@@ -20,14 +20,52 @@ can be attached to any bearing, distributed and localized together (Fig. 17).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import sympy as sp
 
 from .component import ModelError
 from .symbols import ParamInfo, Spall, check_identifier, param
 
-FAULT_KINDS = ("inner_waviness", "outer_waviness", "ball_waviness", "inner_spall",
-               "outer_spall", "ball_spall")
+
+@dataclass(frozen=True)
+class LineSignature:
+    """Which angles a fault's approach term depends on, and with which harmonics.
+
+    This is what the line catalogue (:mod:`epicycle.lines`) derives the fault's lines
+    from (docs/lines.md derives the rules).  Every term is a function of the ball angle
+    ``phi_j`` (cage), the outer-race angle ``theta_o`` and the ball spin angle
+    ``theta_b``, all proportional to the planet's rotation relative to the carrier.
+
+    Attributes
+    ----------
+    location : {"inner", "outer", "ball"}
+    all_balls : bool
+        True if every ball meets the defect alike (race faults, or a ball fault on every
+        ball): the sum over the balls keeps only multiples of ``n_b`` in the cage index,
+        so the cage enters as ``n_b f_cg^c = BPFI^c``; False for a fault on some balls,
+        whose passage through the load zone modulates at every multiple of ``f_cg^c``.
+    outer_step : int
+        The term carries harmonics ``m * outer_step`` of ``theta_o`` (0: does not turn
+        with the outer race; N: outer waviness of order N; 1: an outer spall, every
+        harmonic).
+    spin_step : int
+        Harmonics ``m * spin_step`` of ``theta_b`` (0: none; N: ball waviness of even
+        order N; 2: a ball spall, which meets the two races half a spin apart).
+    pattern : {"waviness", "spall"}
+        A sinusoidal pattern (few harmonics of its step) or a localized one (every
+        harmonic of its step: an impulse train).
+    size_term : bool
+        A ball-subset fault with a constant part (``Pi_0`` of eq. 22: a smaller ball),
+        which alone is modulated by the load zone at multiples of ``f_cg^c``.
+    """
+
+    location: str
+    all_balls: bool
+    outer_step: int
+    spin_step: int
+    pattern: str
+    size_term: bool = False
 
 
 class Fault:
@@ -55,6 +93,12 @@ class Fault:
 
     def check_values(self, values, geometry):
         """Numeric validation; ``geometry`` has ``d_ball``, ``d_pitch`` (m)."""
+
+    @classmethod
+    def line_signature(cls, location: str, params: dict, n_balls: int) -> LineSignature:
+        """The fault's :class:`LineSignature` from its scenario values (``order``,
+        ``amp0``, ``balls``: the set of faulty balls for a ball fault)."""
+        raise NotImplementedError  # pragma: no cover - abstract
 
 
 class Waviness(Fault):
@@ -98,6 +142,19 @@ class Waviness(Fault):
         if self.location == "outer":
             return self.amp0 + self._series(phi - theta_o)
         return self.mask[j] * (self.amp0 + self._series(theta_b) + self._series(theta_b + sp.pi))
+
+    @classmethod
+    def line_signature(cls, location, params, n_balls):
+        order = int(params["order"])
+        if location == "inner":
+            return LineSignature("inner", True, 0, 0, "waviness")
+        if location == "outer":
+            return LineSignature("outer", True, order, 0, "waviness")
+        balls = params.get("balls", (1,))
+        # eq. 22: the two contact points half a spin apart cancel every odd order
+        return LineSignature("ball", len(set(balls)) == n_balls, 0,
+                             order if order % 2 == 0 else 0, "waviness",
+                             size_term=params.get("amp0", 0.0) > 0 or order % 2 == 1)
 
     def check_values(self, values, geometry):
         n = values[self.order.name]
@@ -151,6 +208,15 @@ class LocalSpall(Fault):
         return self.mask[j] * self.depth * (prof(theta_b - self.start)
                                             + prof(theta_b - self.start - sp.pi))
 
+    @classmethod
+    def line_signature(cls, location, params, n_balls):
+        if location == "inner":
+            return LineSignature("inner", True, 0, 0, "spall")
+        if location == "outer":
+            return LineSignature("outer", True, 1, 0, "spall")
+        balls = params.get("balls", (1,))
+        return LineSignature("ball", len(set(balls)) == n_balls, 0, 2, "spall")
+
     def check_values(self, values, geometry):
         width = values[self.width.name]
         depth = values[self.depth.name]
@@ -171,7 +237,8 @@ class LocalSpall(Fault):
         if not (0.0 <= depth <= limit):
             raise ValueError(f"{self.name}: spall depth {self.depth.name} = {depth!r} m exceeds "
                              f"what a ball can drop into ({limit:.4g} m for a {chord:.4g} m wide "
-                             "spall, r_b - sqrt(r_b^2 - (B/2)^2))")
+                             f"spall on the {self.location} {'' if self.location == 'ball' else 'race'}"
+                             ", curved-race geometry, model/faults.py spall_depth_limit)")
         if self.mask is not None:
             for s in self.mask:
                 if values[s.name] not in (0.0, 1.0):
@@ -180,21 +247,75 @@ class LocalSpall(Fault):
 
 
 def spall_depth_limit(location: str, width: float, d_ball: float, d_pitch: float):
-    """Deepest spall a ball can drop into, ``r_b - sqrt(r_b^2 - (B/2)^2)`` (m), and the
-    spall's arc length ``B`` (m) for an angular ``width`` (rad) on the given surface."""
-    radius = {"inner": (d_pitch - d_ball) / 2, "outer": (d_pitch + d_ball) / 2,
-              "ball": d_ball / 2}[location]
-    chord = width * radius
+    """Deepest spall a ball can drop into (m), and the spall's arc length (m).
+
+    A ball of radius ``r_b`` bridging a spall of angular ``width`` ``2 h`` rests on its
+    two edges; the approach it gains over the intact surface is the limit (deeper
+    material is never touched).  With the race radii at the groove bottom,
+    ``R_i = (D_p - D_b)/2`` (convex) and ``R_o = (D_p + D_b)/2`` (concave):
+
+    * inner race: ``R_i (1 - cos h) + r_b - sqrt(r_b^2 - R_i^2 sin^2 h)``;
+    * outer race: ``r_b - sqrt(r_b^2 - R_o^2 sin^2 h) - R_o (1 - cos h)``;
+    * ball (``2 h`` of ball rotation), against each race: ``r_b (1 - cos h) -/+ (R -
+      sqrt(R^2 - r_b^2 sin^2 h))`` (concave outer race: minus; convex inner race: plus);
+      the model applies one depth at both contacts, so the smaller of the two.
+
+    The flat-surface sagitta ``r_b - sqrt(r_b^2 - (B/2)^2)`` (the reading notes' rule)
+    ignores the race curvature: for a 0.05 rad spall on a 6204 it gives 12.9 um (inner,
+    0.64 mm arc) and 33.9 um (outer, 1.04 mm arc), against 16.9 um and 27.5 um: it
+    refused reachable inner depths and accepted unreachable outer ones.  A spall the ball does not
+    bridge (half-chord >= r_b) is limited to the ball radius, beyond which the point
+    contact of eq. 11 means nothing.
+    """
     rb = d_ball / 2
-    limit = rb - math.sqrt(max(rb * rb - (chord / 2) ** 2, 0.0)) if chord < d_ball else rb
-    return limit, chord
+    r_in, r_out = (d_pitch - d_ball) / 2, (d_pitch + d_ball) / 2
+    h = width / 2
+    radius = {"inner": r_in, "outer": r_out, "ball": rb}[location]
+    chord = width * radius
+    if location == "ball":
+        s = rb * math.sin(h)
+        if s >= rb or h >= math.pi / 2:
+            return rb, chord
+        sag = rb * (1 - math.cos(h))
+        outer = sag - (r_out - math.sqrt(r_out ** 2 - s * s))
+        inner = sag + (r_in - math.sqrt(r_in ** 2 - s * s))
+        return min(outer, inner), chord
+    s = radius * math.sin(h)
+    if s >= rb:
+        return rb, chord
+    edge = rb - math.sqrt(rb * rb - s * s)
+    curve = radius * (1 - math.cos(h))
+    return (edge + curve if location == "inner" else edge - curve), chord
+
+
+KINDS = {
+    "inner_waviness": (Waviness, "inner"), "outer_waviness": (Waviness, "outer"),
+    "ball_waviness": (Waviness, "ball"), "inner_spall": (LocalSpall, "inner"),
+    "outer_spall": (LocalSpall, "outer"), "ball_spall": (LocalSpall, "ball"),
+}
+"""The fault kinds: name -> (class, location).  Every layer takes its list from here."""
+
+FAULT_KINDS = tuple(KINDS)
+
+
+def fault_class(kind: str):
+    """``(class, location)`` of a fault kind; raises ModelError for an unknown kind."""
+    if kind not in KINDS:
+        raise ModelError(f"fault kind {kind!r} is not one of {FAULT_KINDS}")
+    return KINDS[kind]
 
 
 def make_fault(kind: str, prefix: str, n_balls: int, harmonics: int = 1) -> Fault:
     """Create a fault from its kind name (one of :data:`FAULT_KINDS`)."""
-    if kind not in FAULT_KINDS:
+    if kind not in KINDS:
         raise ModelError(f"{prefix}: fault kind {kind!r} is not one of {FAULT_KINDS}")
-    location, what = kind.split("_")
-    if what == "waviness":
+    cls, location = KINDS[kind]
+    if cls is Waviness:
         return Waviness(prefix, n_balls, location, harmonics)
-    return LocalSpall(prefix, n_balls, location)
+    return cls(prefix, n_balls, location)
+
+
+def line_signature(kind: str, params: dict, n_balls: int) -> LineSignature:
+    """The :class:`LineSignature` of a fault of ``kind`` with scenario values ``params``."""
+    cls, location = fault_class(kind)
+    return cls.line_signature(location, params, n_balls)

@@ -16,6 +16,8 @@ import math
 
 import numpy as np
 
+from epicycle.kinematics import carrier_speed_for_outer_race, gear_speeds
+
 from .hertz import CATALOGUE, BallBearingGeometry, ball_stiffness
 from .planetary import ModelOptions, equal_spacing
 
@@ -83,9 +85,11 @@ DEFAULT_SOURCES = {
     "k_ball": "6204 geometry, Hamrock-Brewe contacts in series (eqs. 17-19 corrected)",
     "k_pin, k_bore": "press fits of inner race on pin and outer race in bore: 2e9 N/m",
     "m_spr, k_spr, c_spr": "Sawalhi & Randall (2008)-type sprung mass tuned to 6 kHz, 5 % damping",
-    "clearance": "6204 normal (CN) radial internal clearance range 5-20 um: 5 um",
+    "clearance": "c of eq. 11 is the free radial travel from the centred position: 5 um, so "
+                 "the radial internal clearance is 2c = 10 um (6204 normal group CN: 5-20 um)",
     "omega_ref": "motor speed that turns the outer race at 70 rad/s relative to the carrier",
-    "T_load": "120 N m on the carrier: ~0.8 kN radial load per planet bearing (C_0 = 6.55 kN)",
+    "T_load": "120 N m on the carrier: 0.59 kN radial load per planet bearing (T/(N r_c) = "
+              "592.6 N from the meshes plus 32 N centrifugal at right angles; C_0 = 6.55 kN)",
     "I_m, I_load, k_in, k_out": "a 4 kW motor, a flexible coupling and a brake drum",
     "k_reg, c_reg": "speed loop of ~5 Hz bandwidth, damping ratio 0.7, on the reflected inertia",
 }
@@ -256,8 +260,8 @@ def gearbox_values(spec: dict, planets: int = 3, table_size: int = 256, mesh_mod
     v["c_rt"] = 2 * zeta * math.sqrt(v["k_rt"] * v["I_r"])
     v["c_pin"] = 2 * zeta * math.sqrt(v["k_pin"] * v["m_in"])
     v["c_bore"] = 2 * zeta * math.sqrt(v["k_bore"] * v["m_out"])
-    ratio = 1 + zr / zs
-    omega_c = op["outer_race_speed"] * zp / zr   # |omega_p - omega_c| = (Z_r/Z_p) omega_c
+    ratio = gear_speeds(1.0, zs, zp, zr).sun     # sun (motor) per carrier speed, 1 + Z_r/Z_s
+    omega_c = carrier_speed_for_outer_race(op["outer_race_speed"], zp, zr)
     v["omega_ref"] = ratio * omega_c
     v["T_load"] = op["load_torque"]
     v["c_load"] = 0.0

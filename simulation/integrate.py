@@ -27,6 +27,8 @@ import numpy as np
 from scipy.integrate import odeint, solve_ivp
 from scipy.optimize import least_squares, root
 
+from epicycle.kinematics import gear_speeds
+
 #: compiled in the generated module (codegen/templates/rk.h)
 COMPILED = ("dopri5", "bs23")
 INTEGRATORS = (*COMPILED, "odeint", "LSODA", "BDF", "Radau")
@@ -43,19 +45,20 @@ class SimulationError(RuntimeError):
 def kinematic_state(model, values) -> np.ndarray:
     """State of the rigid train turning at the kinematic ratios (translations zero).
 
-    The motor turns at ``omega_ref``; carrier ``omega_ref / (1 + rb_r/rb_s)``; planets
-    ``(1 - rb_r/rb_p) omega_c``; ring fixed.
+    The motor turns at ``omega_ref``; carrier, sun and planets at the speeds of Willis'
+    equation (:func:`epicycle.kinematics.gear_speeds`, written with the base radii the
+    model's mesh deflections use); ring fixed.
     """
     n = model.n_states // 2
     y = np.zeros(model.n_states)
-    ratio = 1 + values["rb_r"] / values["rb_s"]
-    w_c = values["omega_ref"] / ratio
-    speeds = {"th_carrier": w_c, "th_load": w_c, "th_sun": ratio * w_c, "th_motor": ratio * w_c,
-              "th_ring": 0.0}
+    unit = gear_speeds(1.0, values["rb_s"], values["rb_p"], values["rb_r"])
+    w_c = values["omega_ref"] / unit.sun
+    speeds = {"th_carrier": w_c, "th_load": w_c, "th_sun": unit.sun * w_c,
+              "th_motor": unit.sun * w_c, "th_ring": 0.0}
     for i, name in enumerate(model.states[:n]):
         coord = name[2:]
         if coord.startswith("th_planet"):
-            y[n + i] = (1 - values["rb_r"] / values["rb_p"]) * w_c
+            y[n + i] = unit.planet * w_c
         elif coord in speeds:
             y[n + i] = speeds[coord]
     return y

@@ -286,7 +286,8 @@ def validate(data: dict, source: str = "<dict>") -> None:
             limit, chord = spall_depth_limit(loc, width, geo.d_ball, geo.d_pitch)
             if not 0 <= depth <= limit:
                 err(f"{where}.depth", depth, f"is deeper than a ball can drop into a "
-                    f"{chord * 1e3:.3g} mm wide spall ({limit:.3g} m = r_b - sqrt(r_b^2 - (B/2)^2))")
+                    f"{chord * 1e3:.3g} mm wide spall ({limit:.4g} m on the curved {loc} "
+                    "surface, model/faults.py spall_depth_limit)")
             taper = f.get("taper", 0.5)
             if not 0 <= taper <= 1:
                 err(f"{where}.taper", taper, "must be in [0, 1]")

@@ -1,0 +1,506 @@
+"""The line catalogue: where the model can put spectral lines, with formula and family.
+
+In the carrier frame the model depends on time only through three angles, all
+proportional to the planet's rotation relative to the carrier (the cage, the outer race,
+the ball spin: :mod:`epicycle.kinematics`) and through the mesh position (``f_mesh =
+Z_p f_o^c``).  Every line of a steady response therefore sits on the lattice
+``a f_cg^c + b f_o^c + r f_b^c`` (``f_mesh`` is a multiple of ``f_o^c``), and the
+model's symmetry decides which combinations a fault can produce (docs/lines.md derives
+the rules; :class:`epicycle.model.faults.LineSignature` is what each fault declares):
+
+* identical balls on a race fault or on a healthy bearing: the sum over the balls keeps
+  only multiples of ``n_b`` in the cage index, so the cage enters as ``BPFI^c = n_b
+  f_cg^c``; a fault on some balls only lets every multiple of ``f_cg^c`` through;
+* a defect fixed in the carrier frame (inner race) adds no new position: it changes the
+  amplitudes of the healthy bearing's varying-compliance lines ``k BPFI^c``;
+* a defect turning with the outer race adds harmonics of ``f_o^c`` in steps of its
+  pattern (``N`` for waviness of order ``N``, every one for a spall): an outer spall
+  sits at ``k BPFO^c + l f_o^c``, outer waviness at ``m N f_o^c - a BPFI^c``;
+* a ball defect adds harmonics of ``f_b^c`` in steps of its pattern (``N`` for even
+  ball waviness of order ``N``, odd orders cancel at the two contacts; 2 for a spall,
+  which meets both races per spin), modulated at ``f_cg^c`` as the ball passes the
+  load zone;
+* the gear mesh adds ``c f_mesh``, and a signal's envelope mixes every line with the
+  mesh harmonics (``c f_mesh +/- line``);
+* a fixed-frame signal sees each line shifted by the carrier rotation ``+/- f_c``.
+
+Two tiers: **primary** lines are each family's own lines with a few sidebands (what a
+fault-specific reading uses, :func:`Catalogue.family`); **combination** lines add the
+mixing with the mesh harmonics and the healthy bearing's lines to the orders of
+:class:`Bounds` (what an observed line is explained with, :meth:`Catalogue.explain`).
+The catalogue reports how much of a band it covers at a given tolerance
+(:meth:`Catalogue.coverage`): the chance that an arbitrary frequency is "explained".
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from epicycle.kinematics import PlanetaryFrequencies
+
+SYMBOLS = {"f_c": "f_c", "f_o_c": "f_o^c", "f_cg_c": "f_cg^c", "f_b_c": "f_b^c",
+           "bpfi_c": "BPFI^c", "bpfo_c": "BPFO^c", "f_mesh": "f_mesh"}
+"""How each generator is written in a line's formula."""
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """Orders of the catalogue (see docs/lines.md for the reasons of each default).
+
+    Attributes
+    ----------
+    fmax : float
+        Highest line frequency listed, Hz.
+    sidebands : int
+        Primary tier: sidebands ``|l|`` of a modulated family (``f_o^c`` of an outer
+        spall, ``f_cg^c`` of a ball fault) and harmonics ``m`` of a waviness pattern.
+    mesh_sidebands : int
+        Primary tier: ``BPFI^c`` sidebands of each mesh harmonic (healthy bearing).
+    mesh_order : int
+        Combination tier: mesh harmonics ``|c|`` mixed with every line.
+    mixing_sidebands : int
+        Combination tier: sidebands ``|l|`` (and waviness harmonics) of the fault
+        families.
+    compliance_mixing : int
+        Combination tier: ``BPFI^c`` harmonics ``|a|`` mixed with a fault family's lines.
+    fixed_shifts : int
+        Fixed-frame signals: carrier-rotation shifts ``|m| f_c``.
+    """
+
+    fmax: float = 1000.0
+    sidebands: int = 3
+    mesh_sidebands: int = 3
+    mesh_order: int = 7
+    mixing_sidebands: int = 4
+    compliance_mixing: int = 0
+    fixed_shifts: int = 1
+
+    def check(self):
+        if not (math.isfinite(self.fmax) and self.fmax > 0):
+            raise ValueError(f"fmax = {self.fmax!r} Hz must be a positive finite frequency")
+        for name in ("sidebands", "mesh_sidebands", "mesh_order", "mixing_sidebands",
+                     "compliance_mixing", "fixed_shifts"):
+            v = getattr(self, name)
+            if not (isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= 60):
+                raise ValueError(f"{name} = {v!r} must be an integer in 0..60")
+
+
+@dataclass(frozen=True)
+class Line:
+    """One catalogue line.
+
+    Attributes
+    ----------
+    frequency : float
+        Hz (positive).
+    terms : tuple of (generator, int)
+        The combination, e.g. ``(("bpfo_c", 2), ("f_o_c", -1))``.
+    family : str
+        ``"mesh"``, ``"compliance"`` (healthy varying compliance and its mesh
+        sidebands), or a fault kind such as ``"outer_spall"``.
+    tier : {"primary", "combination"}
+    order : int
+        Mixing order: sidebands, mesh harmonics and compliance harmonics mixed in (a
+        family's own harmonics are free).
+    """
+
+    frequency: float
+    terms: tuple
+    family: str
+    tier: str
+    order: int
+
+    @property
+    def formula(self) -> str:
+        return formula(self.terms)
+
+    def as_dict(self):
+        return {"frequency_hz": self.frequency, "formula": self.formula, "family": self.family,
+                "tier": self.tier, "order": self.order, "terms": [list(t) for t in self.terms]}
+
+
+def formula(terms) -> str:
+    """``2 BPFO^c - 1 f_o^c`` from ``(("bpfo_c", 2), ("f_o_c", -1))`` (sign of the result
+    made positive)."""
+    parts = [(g, int(c)) for g, c in terms if c]
+    if not parts:
+        return "0"
+    out = []
+    for i, (g, c) in enumerate(parts):
+        sym = SYMBOLS.get(g, g)
+        if i == 0:
+            out.append(f"{c} {sym}" if c > 0 else f"-{-c} {sym}")
+        else:
+            out.append(f"{'+' if c > 0 else '-'} {abs(c)} {sym}")
+    return " ".join(out)
+
+
+@dataclass
+class Family:
+    """A named set of lines with what produces them."""
+
+    name: str
+    description: str
+    lines: list = field(default_factory=list)
+
+
+def _value(freqs: dict, terms) -> float:
+    return sum(c * freqs[g] for g, c in terms)
+
+
+class Catalogue:
+    """The lines of one gearbox state (:func:`catalogue` builds it).
+
+    Attributes
+    ----------
+    lines : list of Line
+        Unique positions (within 1e-6 Hz), lowest tier and order first.
+    families : dict
+        ``{name: Family}`` with the family's own (primary) lines.
+    frequencies : dict
+        The generators, Hz.
+    frame : {"carrier", "fixed"}
+    bounds : Bounds
+    """
+
+    def __init__(self, lines, families, frequencies, frame, bounds):
+        self.lines = lines
+        self.families = families
+        self.frequencies = frequencies
+        self.frame = frame
+        self.bounds = bounds
+        self._f = np.array([ln.frequency for ln in lines])
+        self._order = np.argsort(self._f, kind="stable")
+        self._sorted = self._f[self._order]
+
+    def __len__(self):
+        return len(self.lines)
+
+    def family(self, name: str, tier: str = "primary") -> list:
+        """A family's own (primary) lines, including positions it shares with another
+        family (an inner-race fault's lines are the compliance lines); with
+        ``tier="combination"`` also the mixing products first listed under it."""
+        if name not in self.families:
+            raise KeyError(f"no family {name!r} (have {sorted(self.families)})")
+        own = list(self.families[name].lines)
+        if tier == "combination":
+            keys = {round(ln.frequency, 6) for ln in own}
+            own += [ln for ln in self.lines if ln.family == name and ln.tier == "combination"
+                    and round(ln.frequency, 6) not in keys]
+        return sorted(own, key=lambda ln: ln.frequency)
+
+    def near(self, f: float, tol: float) -> list:
+        """Every line within ``tol`` Hz of ``f``, lowest tier/order first, then nearest."""
+        lo = np.searchsorted(self._sorted, f - tol, side="left")
+        hi = np.searchsorted(self._sorted, f + tol, side="right")
+        cand = [self.lines[i] for i in self._order[lo:hi]]
+        return sorted(cand, key=lambda ln: (ln.tier != "primary", ln.order,
+                                            abs(ln.frequency - f)))
+
+    def explain(self, f: float, tol: float):
+        """The simplest line within ``tol`` Hz of ``f`` (primary before combination, then
+        the lowest mixing order, then the nearest), or None."""
+        c = self.near(f, tol)
+        return c[0] if c else None
+
+    def coverage(self, f_lo: float, f_hi: float, df: float, tol_bins: int = 1) -> float:
+        """Fraction of the bins of width ``df`` in ``[f_lo, f_hi]`` that lie within
+        ``tol_bins`` bins of a line: the chance that an arbitrary bin is "explained"."""
+        grid = np.arange(math.ceil(f_lo / df), math.floor(f_hi / df) + 1) * df
+        if grid.size == 0:
+            return 0.0
+        i = np.searchsorted(self._sorted, grid)
+        left = np.abs(grid - self._sorted[np.clip(i - 1, 0, len(self._sorted) - 1)])
+        right = np.abs(self._sorted[np.clip(i, 0, len(self._sorted) - 1)] - grid)
+        return float(np.mean(np.minimum(left, right) <= tol_bins * df + 1e-9))
+
+    def as_dict(self, tier: str | None = None) -> dict:
+        lines = [ln for ln in self.lines if tier is None or ln.tier == tier]
+        return {"frame": self.frame, "bounds": asdict(self.bounds),
+                "frequencies_hz": self.frequencies,
+                "families": {k: v.description for k, v in self.families.items()},
+                "lines": [ln.as_dict() for ln in sorted(lines, key=lambda x: x.frequency)]}
+
+
+def _span(lo, hi):
+    return range(lo, hi + 1)
+
+
+def _simplest(terms, n_balls):
+    """The shortest way to write a combination of BPFI^c, BPFO^c and f_o^c (they are
+    dependent: ``BPFI^c + BPFO^c = n_b f_o^c``): e.g. ``-40 f_o^c + 5 BPFI^c`` is
+    ``-5 BPFO^c``.  Other terms are kept as they are."""
+    d = dict(terms)
+    if not any(g in d for g in ("bpfi_c", "bpfo_c")) or "f_o_c" not in d and len(
+            [g for g in ("bpfi_c", "bpfo_c") if g in d]) < 2:
+        return terms
+    a = d.pop("bpfi_c", 0) - d.get("bpfo_c", 0)          # in the (BPFI^c, f_o^c) basis
+    b = d.pop("f_o_c", 0) + n_balls * d.pop("bpfo_c", 0)
+    rest = tuple((g, c) for g, c in terms if g in d)
+    cands = [(("bpfi_c", a), ("f_o_c", b)), (("bpfo_c", -a), ("f_o_c", b + a * n_balls))]
+    best = min(cands, key=lambda c: (sum(abs(v) for _, v in c), c[0][0] != "bpfo_c"))
+    return tuple((g, v) for g, v in best if v) + rest
+
+
+def catalogue(freqs: PlanetaryFrequencies | dict, n_balls: int, faults=(), *,
+              frame: str = "carrier", bounds: Bounds | None = None) -> Catalogue:
+    """Build the catalogue of a gearbox whose planet bearings carry ``faults``.
+
+    Parameters
+    ----------
+    freqs : PlanetaryFrequencies or dict
+        The kinematic frequencies (keys of :class:`~epicycle.kinematics.PlanetaryFrequencies`).
+    n_balls : int
+    faults : sequence of (name, LineSignature)
+        One entry per fault (name: the family name, usually the fault kind).
+    frame : {"carrier", "fixed"}
+        Frame of the signal: carrier frame (carrier IAS, a carrier-mounted sensor) or
+        fixed frame (each line also shifted by ``+/- m f_c``).
+    bounds : Bounds, optional
+    """
+    b = bounds or Bounds()
+    b.check()
+    if frame not in ("carrier", "fixed"):
+        raise ValueError(f"frame = {frame!r} must be 'carrier' or 'fixed'")
+    if not (isinstance(n_balls, int) and n_balls >= 1):
+        raise ValueError(f"n_balls = {n_balls!r} must be a positive integer")
+    fr = freqs.as_dict() if hasattr(freqs, "as_dict") else dict(freqs)
+    need = ("f_c", "f_o_c", "f_cg_c", "f_b_c", "bpfi_c", "bpfo_c", "f_mesh")
+    missing = [k for k in need if k not in fr]
+    if missing:
+        raise ValueError(f"frequencies lack {missing}")
+    for k in need:
+        if not (math.isfinite(fr[k]) and fr[k] > 0):
+            raise ValueError(f"frequency {k} = {fr[k]!r} Hz must be positive and finite")
+    gens = {k: fr[k] for k in need}
+    fmax = b.fmax
+    # the range of a free harmonic index: enough to reach fmax whatever the sidebands,
+    # mesh harmonics and frame shifts added to it
+    reach = (fmax + b.mesh_order * gens["f_mesh"] + b.fixed_shifts * gens["f_c"]
+             + max(b.sidebands, b.mixing_sidebands, b.mesh_sidebands)
+             * max(gens["f_o_c"], gens["f_cg_c"], gens["bpfi_c"]))
+
+    def free(g, start=0):
+        return _span(start, int(reach / gens[g]) + 1)
+
+    found: dict = {}
+    owned: dict = {}      # family -> {key: Line}: a family's primary lines, shared or not
+
+    def add(terms, family, tier, order):
+        terms = tuple((g, int(c)) for g, c in terms if c)
+        if tier == "combination":      # a family's own lines keep the family's form
+            terms = _simplest(terms, n_balls)
+        if not terms:
+            return
+        v = _value(gens, terms)
+        if v < 0:
+            terms = tuple((g, -c) for g, c in terms)
+            v = -v
+        if v < 1e-9 or v > fmax + 1e-9:
+            return
+        key = round(v, 6)
+        new = Line(v, terms, family, tier, order)
+        old = found.get(key)
+        if old is None or (new.tier == "primary", -new.order) > (old.tier == "primary", -old.order):
+            found[key] = new
+        if tier == "primary":
+            mine = owned.setdefault(family, {})
+            if key not in mine or order < mine[key].order:
+                mine[key] = new
+
+    families = {}
+    # ---- healthy gearbox: the mesh and the bearings' varying compliance ---------------
+    families["mesh"] = Family("mesh", "gear mesh harmonics c f_mesh (tooth stiffness variation)")
+    families["compliance"] = Family(
+        "compliance", "varying compliance of the healthy bearings: k BPFI^c (the balls pass "
+        "the load zone, fixed in the carrier frame) and its sidebands around the mesh harmonics")
+    for c in free("f_mesh", 1):
+        add((("f_mesh", c),), "mesh", "primary", 0)
+    for k in free("bpfi_c", 1):
+        add((("bpfi_c", k),), "compliance", "primary", 0)
+    for c in free("f_mesh", 1):
+        for a in _span(-b.mesh_sidebands, b.mesh_sidebands):
+            add((("f_mesh", c), ("bpfi_c", a)), "compliance", "primary", abs(a))
+    healthy = [(("bpfi_c", a), ("f_mesh", c)) for a in free("bpfi_c", -int(reach / gens["bpfi_c"]) - 1)
+               for c in _span(-b.mesh_order, b.mesh_order)]
+    for terms in healthy:
+        add(terms, "compliance", "combination", abs(terms[1][1]))
+    # ---- faults --------------------------------------------------------------------------
+    for name, sig in faults:
+        desc, own = _fault_family(sig, gens, n_balls, b, free)
+        families[name] = Family(name, desc)
+        for terms, order in own:
+            add(terms, name, "primary", order)
+        for terms, order in _fault_mixing(sig, gens, n_balls, b, free):
+            for a in _span(-b.compliance_mixing, b.compliance_mixing):
+                for c in _span(-b.mesh_order, b.mesh_order):
+                    add(tuple(terms) + (("bpfi_c", a), ("f_mesh", c)), name, "combination",
+                        order + abs(a) + abs(c))
+    if frame == "fixed":
+        for ln in list(found.values()):
+            for m in _span(-b.fixed_shifts, b.fixed_shifts):
+                if m:
+                    add(ln.terms + (("f_c", m),), ln.family, ln.tier, ln.order + abs(m))
+    lines = sorted(found.values(), key=lambda ln: (ln.tier != "primary", ln.order, ln.frequency))
+    for name, mine in owned.items():
+        families[name].lines = sorted(mine.values(), key=lambda ln: ln.frequency)
+    return Catalogue(lines, families, gens, frame, b)
+
+
+def _cage(sig, n_balls):
+    """The cage generator of a family: BPFI^c for identical balls, f_cg^c otherwise."""
+    return "bpfi_c" if sig.all_balls else "f_cg_c"
+
+
+def _fault_family(sig, gens, n_balls, b, free):
+    """Primary lines of one fault: ``(description, [(terms, order)])``."""
+    S = b.sidebands
+    out = []
+    if sig.location == "inner":
+        desc = ("inner race: fixed in the carrier frame, so no new position: the fault "
+                "changes the amplitudes of the compliance lines k BPFI^c")
+        out = [((("bpfi_c", k),), 0) for k in free("bpfi_c", 1)]
+        return desc, out
+    if sig.location == "outer":
+        if sig.pattern == "spall":
+            desc = ("outer-race spall: impacts at k BPFO^c, modulated at f_o^c as the defect "
+                    "turns through the load zone: k BPFO^c + l f_o^c")
+            out = [((("bpfo_c", k), ("f_o_c", l)), abs(l)) for k in free("bpfo_c")
+                   for l in _span(-S, S)]
+        else:
+            N = sig.outer_step
+            desc = (f"outer-race waviness of order {N}: the pattern passes the balls at m {N} "
+                    f"f_o^c, the ball sum keeps a BPFI^c: m {N} f_o^c - a BPFI^c with the "
+                    f"load-zone harmonic |a n_b - m {N}| <= n_b")
+            for m in _span(1, max(S, 1)):
+                for a in free("bpfi_c"):
+                    if abs(a * n_balls - m * N) <= n_balls:
+                        out.append(((("f_o_c", m * N), ("bpfi_c", -a)), m - 1))
+        return desc, out
+    cage = _cage(sig, n_balls)
+    csym = SYMBOLS[cage]
+    if sig.spin_step:
+        if sig.pattern == "spall":
+            desc = ("ball spall: impacts at k 2 f_b^c (both races per spin), modulated at "
+                    f"{csym} as the ball passes the load zone: k 2 f_b^c + l {csym}")
+            out = [((("f_b_c", 2 * k), (cage, l)), abs(l)) for k in free("f_b_c")
+                   if 2 * k * gens["f_b_c"] <= b.fmax + S * gens[cage] for l in _span(-S, S)]
+        else:
+            N = sig.spin_step
+            desc = (f"ball waviness of even order {N}: m {N} f_b^c + l {csym}"
+                    + (f", and the ball's size (Pi_0): l {csym}" if sig.size_term else ""))
+            out = [((("f_b_c", m * N), (cage, l)), m - 1 + abs(l)) for m in _span(1, max(S, 1))
+                   for l in _span(-S, S)]
+    else:
+        desc = (f"ball waviness of odd order (cancels at the two contacts, eq. 22): only the "
+                f"ball's size (Pi_0), l {csym}")
+    if sig.size_term or not sig.spin_step:
+        out += [(((cage, l),), 0) for l in _span(1, max(S, 1) * 3)]
+    return desc, out
+
+
+def _fault_mixing(sig, gens, n_balls, b, free):
+    """Combination-tier skeleton of one fault (before mesh and compliance mixing)."""
+    L = b.mixing_sidebands
+    reach = b.fmax + b.mesh_order * gens["f_mesh"] + b.fixed_shifts * gens["f_c"]
+
+    def around(value):  # BPFI^c harmonics that bring `value` back within reach
+        lo = int(math.floor((value - reach) / gens["bpfi_c"])) - 1
+        return _span(lo, int(math.ceil((value + reach) / gens["bpfi_c"])) + 1)
+
+    if sig.location == "inner":
+        return []          # its positions are the compliance lines, already mixed
+    if sig.location == "outer":
+        if sig.pattern == "spall":
+            return [((("bpfo_c", k), ("f_o_c", l)), abs(l)) for k in free("bpfo_c")
+                    for l in _span(-L, L)]
+        N = sig.outer_step
+        # the ball sum keeps a BPFI^c with the load-zone harmonic p = a n_b - m N; each of
+        # the m waviness factors of a product carries its own load-zone harmonic, so the
+        # combination tier lets |p| reach 3 n_b per factor (beyond it the harmonics of
+        # the ball-load distribution are below 1e-3 of its mean: docs/lines.md)
+        return [((("f_o_c", m * N), ("bpfi_c", -a)), abs(m) - 1)
+                for m in _span(-L, L) if m for a in around(m * N * gens["f_o_c"])
+                if abs(a * n_balls - m * N) <= 3 * n_balls * abs(m)]
+    cage = _cage(sig, n_balls)
+    out = []
+    if sig.spin_step:
+        step = 2 if sig.pattern == "spall" else sig.spin_step
+        ks = free("f_b_c") if sig.pattern == "spall" else _span(0, L)
+        out = [((("f_b_c", step * k), (cage, l)), abs(l)) for k in ks for l in _span(-L, L)
+               if step * k * gens["f_b_c"] <= b.fmax + (b.mesh_order + 1) * gens["f_mesh"]]
+    else:
+        out = [(((cage, l),), abs(l)) for l in _span(-L, L)]
+    return out
+
+
+def aliases(freqs: PlanetaryFrequencies | dict, fs: float, *, fmax: float = 1000.0,
+            up_to: float | None = None, sidebands: int = 1) -> list:
+    """Where the mesh harmonics (and their first ``BPFI^c`` sidebands) above ``fs/2``
+    fold in a point-sampled record at ``fs``: ``[(Hz, formula)]`` below ``fmax``.
+
+    E.g. ``|27 f_mesh - fs| = 73.5 Hz`` and ``|28 f_mesh - fs| = 294 Hz`` at ``fs = 10
+    kHz`` in the default gearbox.  ``up_to`` (default ``3 fs``) bounds the source lines.
+    """
+    fr = freqs.as_dict() if hasattr(freqs, "as_dict") else dict(freqs)
+    if not (math.isfinite(fs) and fs > 0):
+        raise ValueError(f"fs = {fs!r} Hz must be positive and finite")
+    up_to = 3 * fs if up_to is None else up_to
+    out = {}
+    for c in range(1, int(up_to / fr["f_mesh"]) + 2):
+        for a in range(-sidebands, sidebands + 1):
+            src = c * fr["f_mesh"] + a * fr["bpfi_c"]
+            if src <= fs / 2 or src > up_to:
+                continue
+            m = int(round(src / fs))
+            v = abs(src - m * fs)
+            if v <= fmax:
+                terms = (("f_mesh", c), ("bpfi_c", a))
+                key = round(v, 6)
+                if key not in out:
+                    out[key] = (v, f"|{formula(terms)} - {m} fs|")
+    return sorted(out.values())
+
+
+def fault_signatures(faults, n_balls: int):
+    """``[(kind, LineSignature)]`` of scenario faults (``[[faults]]`` tables)."""
+    from epicycle.model.faults import line_signature
+    out = []
+    for f in faults:
+        params = dict(f)
+        if f["kind"].startswith("ball"):
+            params["balls"] = (f.get("ball", 1),)
+        out.append((f["kind"], line_signature(f["kind"], params, n_balls)))
+    return out
+
+
+def scenario_catalogue(sc, *, frame: str = "carrier", bounds: Bounds | None = None,
+                       faults: bool = True) -> Catalogue:
+    """The catalogue of a scenario (:class:`epicycle.simulation.scenario.Scenario`): its
+    kinematics and, with ``faults=True``, its ``[[faults]]``."""
+    from epicycle.simulation import scenario as scn
+    from epicycle.simulation.run import frequencies
+    geo = scn.geometry(sc.data["bearing"])
+    sigs = fault_signatures(sc.data.get("faults", []), geo.n_balls) if faults else []
+    return catalogue(frequencies(sc), geo.n_balls, sigs, frame=frame, bounds=bounds)
+
+
+def merge(*cats: Catalogue) -> Catalogue:
+    """One catalogue holding the lines of several (same frequencies and frame)."""
+    if not cats:
+        raise ValueError("nothing to merge")
+    found = {}
+    fams = {}
+    for cat in cats:
+        fams.update(cat.families)
+        for ln in cat.lines:
+            key = round(ln.frequency, 6)
+            old = found.get(key)
+            if old is None or (ln.tier == "primary", -ln.order) > (old.tier == "primary", -old.order):
+                found[key] = ln
+    lines = sorted(found.values(), key=lambda ln: (ln.tier != "primary", ln.order, ln.frequency))
+    return Catalogue(lines, fams, cats[0].frequencies, cats[0].frame, cats[0].bounds)
+
