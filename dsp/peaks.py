@@ -99,6 +99,16 @@ def strong_lines(spec: LineSpectrum, *, factor: float = STRONG_FACTOR,
     return f[idx[np.argsort(a[idx])[::-1]]]
 
 
+def largest_peaks(spec: LineSpectrum, n: int = 3) -> np.ndarray:
+    """The ``n`` highest local maxima of ``spec`` in its band (Hz, strongest first),
+    whatever their level."""
+    n = _checks.integer(n, "n", 1)
+    f, a = spec.frequencies, spec.amplitude
+    idx, _ = find_peaks(a)
+    idx = idx[(f[idx] >= spec.band[0]) & (f[idx] <= spec.band[1])]
+    return f[idx[np.argsort(a[idx])[::-1][:n]]]
+
+
 def amplitude_at(f, amplitude, positions, *, tol_bins: int = 1) -> np.ndarray:
     """Largest ``amplitude`` within +/- ``tol_bins`` bins of each position (NaN outside
     ``f``)."""

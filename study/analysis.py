@@ -38,7 +38,7 @@ import numpy as np
 
 from epicycle.dsp import benchmark, fault_impact
 from epicycle.dsp.bands import FaultSpec
-from epicycle.dsp.peaks import line_spectrum, strong_lines
+from epicycle.dsp.peaks import largest_peaks, line_spectrum, strong_lines
 from epicycle.lines import Bounds, catalogue, fault_signatures
 
 PIPELINES = {
@@ -92,6 +92,7 @@ class ScenarioAnalysis:
     spectrum: object
     catalogue: object
     strongest_hz: list = field(default_factory=list)
+    """The five highest local maxima of the envelope spectrum in 5 Hz - 1 kHz (Hz)."""
 
     @property
     def envelope(self):
@@ -123,7 +124,7 @@ def analyse_scenario(path, sid: str, pipeline: str = STUDY_PIPELINE, reference=N
     spec = line_spectrum(res.envelope, fs=r["fs"])
     cat = catalogue(r["frequencies"], r["n_balls"], fault_signatures(r["faults"], r["n_balls"]),
                     bounds=bounds)
-    strongest = [float(v) for v in strong_lines(spec)[:5]]
+    strongest = [float(v) for v in largest_peaks(spec, 5)]
     return ScenarioAnalysis(sid, r["fs"], res, r["frequencies"], r["faults"], r["n_balls"],
                             spec, cat, strongest)
 

@@ -5,6 +5,23 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+MIN_CAGE_BINS = 4
+"""The study's records must resolve the cage frequency by this many bins: its closest
+distinct lines (the single-ball faults' ``l f_cg^c`` sidebands) are f_cg^c apart."""
+
+
+def check_resolution(scen) -> None:
+    """Refuse records too short to resolve the lines the study reads (before any work)."""
+    from epicycle.simulation.run import frequencies
+    for _, sc in scen:
+        sim = sc.data["simulation"]
+        f_cg = frequencies(sc)["f_cg_c"]
+        need = MIN_CAGE_BINS / f_cg
+        if sim["duration"] < need:
+            raise ValueError(f"--duration {sim['duration']:g} s gives {1 / sim['duration']:.3g} Hz "
+                             f"bins; the study reads lines {f_cg:.3g} Hz (f_cg^c) apart and needs "
+                             f"at least {MIN_CAGE_BINS} bins between them: duration >= {need:.3g} s")
+
 
 def cmd_study(args) -> int:
     from .report import write_report
@@ -12,7 +29,14 @@ def cmd_study(args) -> int:
     from .scenarios import build_scenarios
 
     t0 = time.perf_counter()
+    for name in ("duration", "run_in"):
+        v = getattr(args, name)
+        if v is not None and not (v == v and v >= 0 and v != float("inf")):
+            raise ValueError(f"--{name.replace('_', '-')} {v!r} must be a finite number of seconds >= 0")
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers {args.workers} must be >= 1")
     scen = build_scenarios(full=args.full, duration=args.duration, run_in=args.run_in)
+    check_resolution(scen)
     out = Path(args.output)
     results = out / "results"
     manifest = run_study(scen, results, workers=args.workers, scheduler=args.scheduler,

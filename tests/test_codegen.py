@@ -24,7 +24,7 @@ from epicycle.model import FAULT_KINDS, ModelOptions, System, build
 from epicycle.model.bodies import Body
 from epicycle.model.connections import TranslationalSupport
 from epicycle.model.frame import CarrierFrame
-from epicycle.model.numeric import evaluate, substitution
+from epicycle.model.numeric import Reference, evaluate, substitution
 from epicycle.model.reference import default_values
 from epicycle.model.symbols import param
 
@@ -155,24 +155,58 @@ def test_compiled_against_sympy(label, rng):
     system = build(opts)
     d = system.derive()
     jac_keys = sorted(d.jacobian, key=lambda ij: (ij[1], ij[0]))
-    acc_rep = None
-    for _ in range(n_points):
+    # the reference: sympy's expressions compiled once to 30-digit mpmath code (its own
+    # printer and CSE, model/numeric.py Reference); tests/test_codegen.py
+    # test_fast_reference_equals_evalf checks it against per-point xreplace/evalf
+    reference = Reference(d, system, jac_keys)
+    names = {"rhs": [f"d/dt {s}" for s in m.states],
+             "jacobian": [f"d(d/dt {m.states[i]})/d{m.states[j]}" for i, j in jac_keys],
+             "outputs": m.output_names}
+    checked = 0
+    for point in range(n_points):
         v, tabs = random_values(system, rng)
         p = m.pack(v, tabs)
         y = random_state(system, rng, v)
         tt = rng.uniform(0, 2)
+        refs = dict(zip(("rhs", "jacobian", "outputs"), reference.values(y, v, tabs, tt)))
+        got = {"rhs": m.rhs(tt, y, p), "jacobian": m.jac_values(tt, y, p),
+               "outputs": m.outputs(tt, y, p)}
+        for what in ("rhs", "jacobian", "outputs"):
+            ok, worst = _close(got[what], refs[what])
+            if not ok:
+                i = int(np.argmax(np.abs(got[what] - refs[what])))
+                pytest.fail(f"{label}: {what} entry {names[what][i]} at point {point} (t = {tt:.4g} "
+                            f"s): generated {got[what][i]!r}, reference {refs[what][i]!r}; "
+                            f"worst relative error {worst:.2e}")
+        checked += 1
+    assert checked == n_points
+
+
+@pytest.mark.slow
+def test_fast_reference_equals_evalf(rng):
+    """The compiled mpmath reference against sympy's own xreplace/evalf at 30 digits, on
+    a variant with every fault kind (the two share no code but sympy's expressions)."""
+    opts = ModelOptions(planets=1, balls=3, faults=ALL, table_size=16)
+    system = build(opts)
+    d = system.derive()
+    jac_keys = sorted(d.jacobian, key=lambda ij: (ij[1], ij[0]))
+    reference = Reference(d, system, jac_keys)
+    for _ in range(3):
+        v, tabs = random_values(system, rng)
+        y = random_state(system, rng, v)
+        tt = rng.uniform(0, 2)
+        rhs, jac, outs = reference.values(y, v, tabs, tt)
         rep = substitution(d, system, y, v, tabs, tt)
         ref = np.array([evaluate(e, rep, tabs) for e in d.rhs])
-        ok, worst = _close(m.rhs(tt, y, p), ref)
-        assert ok, f"rhs: {worst:.2e}"
         jref = np.array([evaluate(d.jacobian[k], rep, tabs) for k in jac_keys])
-        ok, worst = _close(m.jac_values(tt, y, p), jref)
-        assert ok, f"jacobian: {worst:.2e}"
-        acc_rep = {a: sp.Float(x, 30) for a, x in zip(d.qdd, ref[len(d.q):])}
-        oref = np.array([evaluate(o.expr, rep, tabs, extra=acc_rep) for o in d.outputs])
-        ok, worst = _close(m.outputs(tt, y, p), oref)
-        assert ok, f"outputs: {worst:.2e}"
-    assert acc_rep is not None
+        acc = {a: sp.Float(x, 30) for a, x in zip(d.qdd, ref[len(d.q):])}
+        oref = np.array([evaluate(o.expr, rep, tabs, extra=acc) for o in d.outputs])
+        # both at 30 digits, rounded to double: equal to a few ulp; the evalf path feeds
+        # the outputs accelerations already rounded to double, and the fixed-frame
+        # accelerations cancel by ~100x (measured 9e-14), hence 1e-12 there
+        np.testing.assert_allclose(rhs, ref, rtol=1e-14, atol=1e-300)
+        np.testing.assert_allclose(jac, jref, rtol=1e-14, atol=1e-300)
+        np.testing.assert_allclose(outs, oref, rtol=1e-12, atol=1e-300)
 
 
 @pytest.mark.slow

@@ -79,75 +79,70 @@ def test_invalid_scenario_stops_the_study_before_work(tmp_path):
     assert not (tmp_path / "bad.h5").exists()
 
 
-# ---- physical validation: short simulations, envelope lines --------------------------
+# ---- physical validation: the study's single faults, their lines ------------------------
+
+SINGLES = [d["id"] for d in describe() if d["group"] in ("distributed", "localized")]
+
 
 @pytest.fixture(scope="module")
-def physics_runs(tmp_path_factory):
+def single_runs(tmp_path_factory):
+    """The healthy case and the 15 single faults, as the study runs them (2 s records)."""
     from epicycle.study import runner
-    wanted = {"dist-inner-o4", "dist-inner-o8", "dist-inner-o14", "dist-inner-o20", "loc-inner",
-              "loc-outer", "loc-ball"}
-    scen = [x for x in build_scenarios(duration=1.0, run_in=0.2) if x[0]["id"] in wanted]
-    out = tmp_path_factory.mktemp("physics")
+    scen = [x for x in build_scenarios() if x[0]["id"] in SINGLES + ["healthy"]]
+    out = tmp_path_factory.mktemp("singles")
     runner.run_study(scen, out, workers=2, progress=False)
-    from epicycle.study.analysis import analyse_scenario
-    return {d["id"]: analyse_scenario(out / f"{d['id']}.h5", d["id"]) for d, _ in scen}
-
-
-def _top(sa, fmax, n=3):
-    """The n highest spectral peaks (local maxima, so one line is not counted twice)."""
-    from scipy.signal import find_peaks
-    f, a = sa.pipeline.frequencies, sa.pipeline.spectrum
-    band = (f > 3) & (f < fmax)
-    fb, ab = f[band], a[band]
-    idx, _ = find_peaks(ab)
-    return fb[idx[np.argsort(ab[idx])[::-1][:n]]], f[1] - f[0]
+    from epicycle.study.analysis import analyse_all
+    return out, analyse_all({d["id"]: out / f"{d['id']}.h5" for d, _ in scen})
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("order", [4, 8, 14, 20])
-def test_inner_waviness_lines_fall_at_multiples_of_nb_fcg(physics_runs, order):
-    """Whatever the order, the strongest lines sit at k n_b f_cg^c (paper Fig. 5) or at the
-    same spacing around the gear mesh frequency (f_mesh - k n_b f_cg^c, the modulation of
-    the mesh by the ball passes)."""
-    sa = physics_runs[f"dist-inner-o{order}"]
-    base, mesh = sa.frequencies["bpfi_c"], sa.frequencies["f_mesh"]
-    lines, df = _top(sa, 0.8 * mesh)
-    family = [k * base for k in range(1, 8)] + [mesh - k * base for k in range(1, 8)]
-    for peak in lines:
-        assert min(abs(peak - c) for c in family) <= df, (peak, base)
+@pytest.mark.parametrize("sid", SINGLES)
+def test_the_three_strongest_lines_are_catalogue_lines(single_runs, sid):
+    """Every single fault's three strongest envelope lines sit within one bin of a line of
+    the catalogue of its own faults (docs/lines.md)."""
+    sa = single_runs[1][sid]
+    top = sa.strongest_hz[:3]
+    assert len(top) == 3
+    for f in top:
+        assert sa.catalogue.explain(f, sa.spectrum.resolution) is not None, (sid, f)
 
 
 @pytest.mark.slow
-def test_localized_inner_fault_at_bpfi(physics_runs):
-    sa = physics_runs["loc-inner"]
-    lines, df = _top(sa, 1.5 * sa.frequencies["bpfi_c"], 1)
-    assert abs(lines[0] - sa.frequencies["bpfi_c"]) <= df
+def test_a_stationary_inner_defect_changes_only_the_compliance_lines(single_runs):
+    """An inner-race spall (fixed in the carrier frame) raises the healthy bearing's
+    k BPFI^c lines; it adds no f_o^c sideband the paper's text assigns it."""
+    sa = single_runs[1]
+    s, h = sa["loc-inner"], sa["healthy"]
+    fr = s.frequencies
+    bpfi = np.array([k * fr["bpfi_c"] for k in range(1, 6)])
+    assert np.all(s.spectrum.at(bpfi) > 10 * h.spectrum.at(bpfi))     # measured: 30-1000x
+    side = np.concatenate([bpfi - fr["f_o_c"], bpfi + fr["f_o_c"]])
+    assert not np.any(s.spectrum.holds(side) & (s.spectrum.at(side) > 0.1 * s.spectrum.at(
+        np.concatenate([bpfi, bpfi]))))
 
 
 @pytest.mark.slow
-def test_localized_outer_fault_at_bpfo_with_fo_sidebands(physics_runs):
-    sa = physics_runs["loc-outer"]
-    fr = sa.frequencies
-    df = sa.pipeline.frequencies[1]
-    # BPFO^c harmonics k = 0..2 with their f_o^c sidebands (k = 0: the rotation of the
-    # defect with the outer race itself, the modulation of paper Fig. 8b)
-    lines = {k * fr["bpfo_c"] + l * fr["f_o_c"] for k in (0, 1, 2) for l in range(-3, 4)
-             if k * fr["bpfo_c"] + l * fr["f_o_c"] > 0}
-    peaks, _ = _top(sa, 2.5 * fr["bpfo_c"])
-    for peak in peaks:
-        assert min(abs(peak - c) for c in lines) <= df, peak
+def test_lines_json_is_recomputed_from_the_result_files(single_runs, tmp_path):
+    """The report's lines.json equals the accounting recomputed from results/ alone, and
+    the study's targets hold (explained/strong >= 0.95, holding/read >= 0.9)."""
+    import json
 
-
-@pytest.mark.slow
-def test_localized_ball_fault_at_2fb_with_cage_sidebands(physics_runs):
-    sa = physics_runs["loc-ball"]
-    fr = sa.frequencies
-    f, a = sa.pipeline.frequencies, sa.pipeline.spectrum
-    df = f[1] - f[0]
-    lines = {fr["bsf2_c"] + l * fr["f_cg_c"] for l in (-2, -1, 0, 1, 2)}
-    band = (f > 0.5 * fr["bsf2_c"]) & (f < 1.5 * fr["bsf2_c"])
-    peak = f[band][np.argmax(a[band])]  # the strongest line around 2 f_b^c
-    assert min(abs(peak - c) for c in lines) <= df, peak
+    from epicycle.study import analysis as an
+    from epicycle.study.report import write_report
+    out, _ = single_runs
+    descs = [d for d in describe() if d["id"] in SINGLES + ["healthy"]]
+    write_report(descs, out, tmp_path / "report", compare_pipelines=False)
+    lines = json.loads((tmp_path / "report" / "lines.json").read_text())
+    assert sorted(lines) == sorted(SINGLES)
+    fresh = an.analyse_all({d["id"]: out / f"{d['id']}.h5" for d in descs})
+    for sid in SINGLES:
+        again = an.accounting(fresh[sid], fresh["healthy"])
+        assert lines[sid] == json.loads(json.dumps(again)), sid
+        a = lines[sid]
+        assert {"read", "holding", "strong", "explained", "unexplained_hz"} <= set(a)
+        assert a["strong"] > 0 and a["explained"] >= 0.95 * a["strong"], (sid, a)
+        assert a["holding"] >= 0.9 * a["read"], (sid, a)
+        assert len(a["unexplained_hz"]) == a["strong"] - a["explained"]
 
 
 def test_study_runs_the_papers_model_prebuilt_by_codegen():

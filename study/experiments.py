@@ -1,0 +1,184 @@
+"""Measurements behind statements in docs/model.md and docs/lines.md.
+
+``python -m epicycle.study.experiments regulation [-o DIR]``
+    The motor's PI speed loop (``[operating] speed_loop_bandwidth``, 5 Hz by default)
+    shapes the carrier IAS below ~10 Hz, where ``f_cg^c`` (6.89 Hz) and ``f_o^c`` (11.14
+    Hz) lie: the raw IAS and the envelope at those lines, for loop bandwidths of 2, 5 and
+    20 Hz, on the faults that put lines there.
+
+``python -m epicycle.study.experiments omega [-o DIR]``
+    The frame speed: ``Omega`` = the carrier's own speed (the paper's, the default) or a
+    constant nominal speed (Lin & Parker).  The study's 24 scenarios are run both ways
+    and compared on the study's own measures: the level of every single fault's
+    fault-specific lines, the line accounting and the two rankings.
+
+Each writes ``DIR/<name>.md`` (a Markdown table) and ``DIR/<name>.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from epicycle.dsp.envelope import amplitude_spectrum
+
+from . import analysis as an
+from .runner import run_study
+from .scenarios import build_scenarios, describe
+
+
+def _at(f, a, hz):
+    j = int(round(hz / (f[1] - f[0])))
+    return float(np.max(a[max(j - 1, 0):j + 2]))
+
+
+def regulation(out: Path, bandwidths=(2.0, 5.0, 20.0), workers: int = 2) -> dict:
+    """Line levels against the speed-loop bandwidth (see the module docstring)."""
+    ids = ("healthy", "loc-outer", "loc-ball", "dist-ball-o20")
+    base = {d["id"]: sc for d, sc in build_scenarios() if d["id"] in ids}
+    scen = []
+    for bw in bandwidths:
+        for sid in ids:
+            sc = base[sid].with_overrides(operating={"speed_loop_bandwidth": bw})
+            scen.append(({"id": f"{sid}-bw{bw:g}", "group": "regulation"}, sc))
+    res_dir = out / "regulation"
+    run_study(scen, res_dir, workers=workers, progress=False)
+    rows = {}
+    for d, _ in scen:
+        r = an.read_result(res_dir / f"{d['id']}.h5")
+        fr = r["frequencies"]
+        f, a, _ = amplitude_spectrum(r["x"], fs=r["fs"], window="blackmanharris")
+        env = an.benchmark(r["x"], fs=r["fs"], **an.PIPELINES["envelope"]).envelope
+        fe, ae, _ = amplitude_spectrum(env, fs=r["fs"], window="blackmanharris")
+        lines = {"f_cg_c": fr["f_cg_c"], "2 f_cg_c": 2 * fr["f_cg_c"], "f_o_c": fr["f_o_c"],
+                 "2 f_o_c": 2 * fr["f_o_c"], "BPFO_c": fr["bpfo_c"], "BPFI_c": fr["bpfi_c"]}
+        rows[d["id"]] = {"raw": {k: _at(f, a, v) for k, v in lines.items()},
+                         "envelope": {k: _at(fe, ae, v) for k, v in lines.items()},
+                         "raw_rms_below_20hz": float(np.sqrt(np.sum(a[(f > 0.5) & (f < 20)] ** 2)
+                                                             / 2))}
+    md = ["# The speed loop and the IAS below 10 Hz", "",
+          "`python -m epicycle.study.experiments regulation`: carrier IAS (raw, rad/s) and its "
+          "envelope at the lines below 25 Hz, Blackman-Harris amplitude spectra of the study's "
+          "2 s records, for speed-loop bandwidths of "
+          + ", ".join(f"{b:g}" for b in bandwidths) + " Hz (default 5 Hz).", "",
+          "| scenario | bandwidth (Hz) | raw f_cg^c | raw f_o^c | raw 2 f_o^c | raw BPFO^c | "
+          "envelope f_cg^c | envelope f_o^c | envelope BPFO^c |", "|---|---|---|---|---|---|---|---|---|"]
+    for sid in ids:
+        for bw in bandwidths:
+            r = rows[f"{sid}-bw{bw:g}"]
+            md.append(f"| {sid} | {bw:g} | {r['raw']['f_cg_c']:.2e} | {r['raw']['f_o_c']:.2e} | "
+                      f"{r['raw']['2 f_o_c']:.2e} | {r['raw']['BPFO_c']:.2e} | "
+                      f"{r['envelope']['f_cg_c']:.2e} | {r['envelope']['f_o_c']:.2e} | "
+                      f"{r['envelope']['BPFO_c']:.2e} |")
+    md.append("")
+    md += _ratios(rows, ids, bandwidths)
+    _write(out, "regulation", md, rows)
+    return rows
+
+
+def _ratios(rows, ids, bandwidths):
+    lo, mid, hi = bandwidths[0], bandwidths[len(bandwidths) // 2], bandwidths[-1]
+    out = ["Change of each line between the slowest and the fastest loop, dB "
+           f"({lo:g} Hz against {hi:g} Hz; {mid:g} Hz is the default):", ""]
+    for sid in ids:
+        a, b = rows[f"{sid}-bw{lo:g}"], rows[f"{sid}-bw{hi:g}"]
+        parts = []
+        for kind in ("raw", "envelope"):
+            for k in ("f_cg_c", "f_o_c", "BPFO_c"):
+                if a[kind][k] > 0 and b[kind][k] > 0:
+                    parts.append(f"{kind} {k} {20 * np.log10(a[kind][k] / b[kind][k]):+.1f}")
+        out.append(f"- {sid}: " + ", ".join(parts))
+    out.append("")
+    return out
+
+
+def omega(out: Path, workers: int = 2) -> dict:
+    """The study with ``Omega`` = state and = nominal, compared (module docstring)."""
+    descs = describe()
+    res = {}
+    for mode in ("state", "nominal"):
+        scen = [(d, sc.with_overrides(model={"omega": mode})) for d, sc in build_scenarios()]
+        res_dir = out / f"omega-{mode}"
+        t0 = time.perf_counter()
+        run_study(scen, res_dir, workers=workers, progress=False)
+        res[mode] = {"dir": res_dir, "wall_s": time.perf_counter() - t0,
+                     "sa": an.analyse_all({d["id"]: res_dir / f"{d['id']}.h5" for d in descs})}
+    from .report import line_sets, rankings
+    acc = {m: line_sets(descs, res[m]["sa"]) for m in res}
+    rk = {m: rankings(descs, res[m]["sa"], acc[m][1]) for m in res}
+    rows = {}
+    for d in descs:
+        if d["group"] not in ("distributed", "localized"):
+            continue
+        sid = d["id"]
+        s, n = res["state"]["sa"][sid], res["nominal"]["sa"][sid]
+        pos = acc["state"][1][sid] or [x for x in s.strongest_hz[:3]]
+        diff = 20 * np.log10(np.maximum(n.spectrum.at(pos), 1e-300)
+                             / np.maximum(s.spectrum.at(pos), 1e-300))
+        xs = an.read_result(res["state"]["dir"] / f"{sid}.h5")["x"]
+        xn = an.read_result(res["nominal"]["dir"] / f"{sid}.h5")["x"]
+        rows[sid] = {"lines_read": len(pos), "median_db": float(np.median(diff)),
+                     "max_abs_db": float(np.max(np.abs(diff))),
+                     "ias_rms_ratio": float(np.std(xn) / np.std(xs)),
+                     "explained": [acc[m][0][sid]["explained"] for m in ("state", "nominal")],
+                     "strong": [acc[m][0][sid]["strong"] for m in ("state", "nominal")]}
+    ranks = {r["case"]: {"state": r["ranking"], "nominal": q["ranking"],
+                         "paper_positions_state": r["ranking_paper_positions"],
+                         "paper_positions_nominal": q["ranking_paper_positions"]}
+             for r, q in zip(rk["state"], rk["nominal"])}
+    md = ["# Omega = carrier speed (state) against Omega = nominal", "",
+          "`python -m epicycle.study.experiments omega`: the study's 24 scenarios run with the "
+          "frame speed equal to the carrier's own speed (the paper's model, the default) and "
+          "with a constant nominal speed; per single fault, the level change (nominal against "
+          "state) of its envelope spectrum at its fault-specific lines, the ratio of the raw "
+          "IAS fluctuation, and the line accounting of both.", "",
+          "| scenario | lines | median change (dB) | largest change (dB) | IAS rms ratio | "
+          "strong (state / nominal) | explained (state / nominal) |",
+          "|---|---|---|---|---|---|---|"]
+    for sid, r in rows.items():
+        md.append(f"| {sid} | {r['lines_read']} | {r['median_db']:+.2f} | {r['max_abs_db']:.2f} | "
+                  f"{r['ias_rms_ratio']:.4f} | {r['strong'][0]} / {r['strong'][1]} | "
+                  f"{r['explained'][0]} / {r['explained'][1]} |")
+    md += ["", "| case | ranking (state) | ranking (nominal) | at the paper's positions "
+           "(state) | (nominal) |", "|---|---|---|---|---|"]
+    for case, r in ranks.items():
+        md.append(f"| {case} | {' > '.join(r['state'])} | {' > '.join(r['nominal'])} | "
+                  f"{' > '.join(r['paper_positions_state'])} | "
+                  f"{' > '.join(r['paper_positions_nominal'])} |")
+    same = sum(r["state"] == r["nominal"] for r in ranks.values())
+    md += ["", f"Rankings unchanged in {same} of {len(ranks)} combined cases.", ""]
+    data = {"singles": rows, "rankings": ranks}
+    _write(out, "omega", md, data)
+    return data
+
+
+def _write(out, name, md, data):
+    out.mkdir(parents=True, exist_ok=True)
+    (out / f"{name}.md").write_text("\n".join(md) + "\n")
+    (out / f"{name}.json").write_text(json.dumps(data, indent=1, sort_keys=True))
+    print("\n".join(md))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m epicycle.study.experiments",
+                                 description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("experiment", choices=["regulation", "omega"])
+    ap.add_argument("-o", "--output", default="experiments", help="output folder")
+    ap.add_argument("--workers", type=int, default=2)
+    args = ap.parse_args(argv)
+    if args.workers < 1:
+        print(f"experiments: error: --workers {args.workers} must be >= 1", file=sys.stderr)
+        return 2
+    out = Path(args.output)
+    {"regulation": regulation, "omega": omega}[args.experiment](out, workers=args.workers)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
