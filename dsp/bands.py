@@ -11,13 +11,39 @@ lines; a peak that does not sit on a common comb (a shaft harmonic next to one
 harmonic only) does not count.
 
 Per band: the peak amplitude, its location, the median of the spectrum in a
-neighbourhood (``median_width_hz`` on each side, the band itself excluded), and the
-ratio peak / median in dB.  The fault **score** is the mean of that ratio over the
-central lines ``l = 0`` of the first ``harmonics`` harmonics; a fault is **detected**
-when its score reaches ``threshold_db`` (default :data:`DETECTION_DB` = 15 dB: the
+neighbourhood (+/- :data:`MEDIAN_BINS` bins, or ``median_width_hz``, on each side, the
+band itself excluded), and the ratio peak / median in dB.  The fault **score** is the
+mean of that ratio over the central lines ``l = 0`` of the first ``harmonics``
+harmonics; a fault is **detected** when its score reaches ``threshold_db`` (default
+:data:`DETECTION_DB` = 15 dB: the
 central lines stand on average 5.6 times above the local median amplitude).  On the
 CWRU records the healthy record 97 scores at most 10.4 dB and the inner- and outer-race
 records about 40 dB (tests/test_dsp_cwru.py); noise alone gives 5-8 dB.
+
+**Present** (:func:`assess_faults`) is stricter than *detected*: a score can be high
+because a family's lines coincide with another family's (on a 6205, ``2 BPFI`` and
+``3 BPFO`` are 0.8 % apart, ``BPFO = 9 FTF`` exactly, and shaft harmonics fall within the
+slip tolerance of most high harmonics).  The rule:
+
+1. a line **stands** when its peak is at least ``line_db`` (default :data:`LINE_DB` = 20 dB)
+   above the local median;
+2. every standing peak (the same bin +/- 1) claimed by several families goes to the
+   family with the most standing lines that no other family claims (then the most
+   standing lines, then the nearest expected position): a family that only sits on other
+   families' lines has no support of its own; reference families (shaft harmonics, gear
+   mesh: ``FaultSpec(reference=True)``) compete for lines but are never reported;
+3. a fault family is **present** when at least two of its central harmonics stand and
+   are its own after step 2, and, if it requires sidebands (``required=True``: the
+   load-zone modulation of a rotating race, the cage modulation of a ball), at least one
+   of those harmonics has a standing sideband of its first modulation;
+4. with a healthy reference spectrum, a line stands only if it is also
+   :data:`REFERENCE_DB` above the reference there; a family whose lines the healthy
+   machine shares (``needs_reference=True``) is never present without one.
+
+The ``present`` flag comes with the lines that confirm it.  Measured on the four CWRU
+records (docs/results.md): the true fault present and first on 105 and 130, nothing
+present on 97 and on 222 (ball first, its lines 12-15 dB: "probably diagnosable" in
+Smith & Randall 2015).
 """
 
 from __future__ import annotations
@@ -31,27 +57,99 @@ from . import _checks
 DETECTION_DB = 15.0
 """Default detection threshold of a fault score, dB (see the module docstring)."""
 
+LINE_DB = 20.0
+"""A line stands when its peak is this far above its local median, dB (``present``)."""
+
+MEDIAN_BINS = 50
+"""The local median of a line is taken over +/- this many bins (the line's own +/- 1.5
+bins excluded)."""
+
+REFERENCE_DB = 6.0
+"""With a healthy reference, a line must also stand this far above it, dB."""
+
 
 @dataclass(frozen=True)
 class FaultSpec:
-    """A candidate fault: name, characteristic and modulation frequencies (Hz)."""
+    """A candidate fault: name, characteristic and modulation frequencies (Hz).
+
+    Parameters
+    ----------
+    name : str
+    frequency : float
+        Characteristic frequency; lines at its harmonics ``k = 1..harmonics``.
+    modulation, sidebands : float, int
+        First modulation: sidebands ``k f +/- l modulation``, ``l = 1..sidebands``.
+    harmonics : int
+    extra : tuple of (frequency, sidebands, alone)
+        Further modulations, each with its sidebands; ``alone=True`` also puts lines at
+        the modulation's own harmonics ``l s`` (e.g. the cage rate of a ball set that is
+        not perfectly uniform).
+    required : bool
+        The first modulation's sidebands are needed to confirm the fault (``present``).
+    reference : bool
+        Not a fault: a family (shaft, gear mesh) that competes for lines only.
+    needs_reference : bool
+        Its lines are also those of the healthy machine (a planet bearing's inner race in
+        the carrier frame sits on the healthy bearings' varying-compliance lines), so it
+        can be present only against a healthy reference spectrum.
+    slip : bool
+        Its lines may sit a few percent off their kinematic value (rolling elements slip);
+        False for gears, shafts and other positive drives, whose lines are searched within
+        +/- 1 bin only.
+    half_orders : bool
+        Also its half-order lines ``(k + 1/2) f``: a bearing with clearance can answer a
+        fault's impacts with period doubling (Mevel & Guyader 1993; the simulator shows
+        ``BPFI^c / 2``), and CWRU record 130 (outer race) holds ``1.5`` and ``4.5 BPFO``.
+        They belong to the family (they never confirm it) so that no other family is
+        built on them.
+    """
 
     name: str
     frequency: float
     modulation: float = 0.0
     harmonics: int = 3
     sidebands: int = 0
+    extra: tuple = ()
+    required: bool = False
+    reference: bool = False
+    needs_reference: bool = False
+    slip: bool = True
+    half_orders: bool = False
+
+    def modulations(self):
+        """``[(frequency, sidebands, alone)]``: the first modulation, then ``extra``."""
+        first = [(self.modulation, self.sidebands, False)] if self.modulation > 0 and \
+            self.sidebands > 0 else []
+        return first + [tuple(m) for m in self.extra if m[0] > 0]
 
     def lines(self):
-        """``[(k, l, centre_hz)]`` of the fault's lines."""
+        """``[(k, l, centre_hz)]`` of the first modulation's lines (``l = 0``: central)."""
         return [(k, l, k * self.frequency + l * self.modulation)
                 for k in range(1, self.harmonics + 1)
                 for l in range(-self.sidebands, self.sidebands + 1)
                 if k * self.frequency + l * self.modulation > 0]
 
+    def all_lines(self, beta: float = 1.0):
+        """``[(k, m, l, centre_hz)]`` of every line: harmonics (``m = 0``), the sidebands of
+        modulation ``m = 1, 2, ...``, and the modulations' own lines (``k = 0``) where
+        ``alone``; ``beta`` scales the harmonics (slip)."""
+        out = [(k, 0, 0, k * beta * self.frequency) for k in range(1, self.harmonics + 1)]
+        if self.half_orders:   # modulation index -1: the half-order lines (k + 1/2) f
+            out += [(k, -1, 0, (k + 0.5) * beta * self.frequency) for k in range(self.harmonics)]
+        for m, (s, n, alone) in enumerate(self.modulations(), start=1):
+            for k in range(0 if alone else 1, self.harmonics + 1):
+                for l in range(-n, n + 1):
+                    c = k * beta * self.frequency + l * s
+                    if l != 0 and c > 0 and (k > 0 or l > 0):
+                        out.append((k, m, l, c))
+        return out
+
 
 @dataclass
 class BandMetric:
+    """One line of a family: harmonic ``k``, modulation ``mod`` (0: a harmonic) and
+    sideband order ``l``; the peak near it and its height over the local median."""
+
     fault: str
     k: int
     l: int
@@ -60,6 +158,7 @@ class BandMetric:
     peak: float
     median: float
     ratio_db: float
+    mod: int = 0
 
 
 @dataclass
@@ -81,8 +180,9 @@ def band_metrics(f, amplitude, fault: FaultSpec, *, tolerance: float = 0.02,
     _checks.fraction(tolerance, "tolerance", 0.0, 0.5)
     _checks.positive(fault.frequency, f"{fault.name}.frequency")
     df = f[1] - f[0]
-    width = median_width_hz if median_width_hz is not None else max(20 * df,
-                                                                     0.5 * fault.frequency)
+    # the neighbourhood of the local median: +/- MEDIAN_BINS bins around each line, the
+    # same for every family, so that a line shared by two families has one ratio
+    width = median_width_hz if median_width_hz is not None else MEDIAN_BINS * df
     _checks.positive(width, "median_width_hz")
     k_max = fault.harmonics
     step = 0.5 * df / (k_max * fault.frequency)
@@ -107,17 +207,28 @@ def band_metrics(f, amplitude, fault: FaultSpec, *, tolerance: float = 0.02,
         comb += vals
     beta = float(betas[int(np.argmax(comb))])
     out = []
-    for k, l, c in fault.lines():
-        centre = k * fault.frequency * beta + l * fault.modulation
+    for k, m, l, centre in fault.all_lines(beta):
         if centre + df > f[-1]:
             continue
+        nominal = ((k + 0.5) * fault.frequency if m < 0 else
+                   k * fault.frequency + l * (fault.modulations()[m - 1][0] if m else 0.0))
         i = peak_near(centre)
         band = np.abs(f - centre) <= 1.5 * df
         near = (np.abs(f - centre) <= width) & ~band & (f > 0)
         med = float(np.median(a[near])) if np.any(near) else float(np.median(a))
         ratio = 20 * np.log10(a[i] / med) if med > 0 and a[i] > 0 else 0.0
-        out.append(BandMetric(fault.name, k, l, c, float(f[i]), float(a[i]), med, float(ratio)))
+        out.append(BandMetric(fault.name, k, l, nominal, float(f[i]), float(a[i]), med,
+                              float(ratio), m))
     return out
+
+
+def _central_score(fs_, bands, f):
+    """Mean ratio (dB) of a family's central harmonics, and its lowest harmonic's band."""
+    central = [b for b in bands if b.mod == 0]
+    if not central:
+        raise ValueError(f"fault {fs_.name}: no line of {fs_.frequency:.4g} Hz lies inside "
+                         f"the spectrum (0..{f[-1]:.4g} Hz)")
+    return float(np.mean([b.ratio_db for b in central])), min(central, key=lambda b: b.k)
 
 
 def rank_faults(f, amplitude, faults, *, tolerance: float = 0.02, threshold_db: float = DETECTION_DB,
@@ -129,12 +240,119 @@ def rank_faults(f, amplitude, faults, *, tolerance: float = 0.02, threshold_db: 
     for fs_ in faults:
         bands = band_metrics(f, amplitude, fs_, tolerance=tolerance,
                              median_width_hz=median_width_hz)
-        central = [b for b in bands if b.l == 0]
-        if not central:
-            raise ValueError(f"fault {fs_.name}: no line of {fs_.frequency:.4g} Hz lies inside "
-                             f"the spectrum (0..{f[-1]:.4g} Hz)")
-        score = float(np.mean([b.ratio_db for b in central]))
-        first = min(central, key=lambda b: b.k)
+        score, first = _central_score(fs_, bands, f)
         res.append(FaultScore(fs_.name, score, first.peak_hz, score >= threshold_db, bands))
     res.sort(key=lambda r: r.score, reverse=True)
     return res
+
+
+@dataclass
+class FaultAssessment:
+    """A family's score (as :class:`FaultScore`) and whether it is present.
+
+    ``confirming`` holds the standing lines that are the family's own after the
+    attribution of shared lines; ``lost`` the standing lines another family took.
+    """
+
+    fault: str
+    score: float
+    frequency_hz: float
+    detected: bool
+    present: bool
+    reason: str
+    confirming: list = field(default_factory=list)
+    lost: list = field(default_factory=list)
+    bands: list = field(default_factory=list)
+    reference: bool = False
+
+
+def assess_faults(f, amplitude, faults, *, tolerance: float = 0.02,
+                  threshold_db: float = DETECTION_DB, line_db: float = LINE_DB,
+                  median_width_hz: float | None = None, reference=None,
+                  reference_db: float = REFERENCE_DB) -> list[FaultAssessment]:
+    """Score every family, attribute shared lines, decide which faults are present.
+
+    The rule is in the module docstring.  ``reference = (f_ref, amplitude_ref)``, the same
+    spectrum of a healthy record: a line then stands only if it is also ``reference_db``
+    above the reference there (+/- 1 bin).  Returns the fault families (not the reference
+    ones), best score first.
+    """
+    if not faults:
+        raise ValueError("faults is empty")
+    line_db = float(line_db)
+    if not np.isfinite(line_db) or line_db <= 0:
+        raise ValueError(f"line_db = {line_db!r} must be a positive number of dB")
+    if not np.isfinite(threshold_db):
+        raise ValueError(f"threshold_db = {threshold_db!r} must be a finite number of dB")
+    f = np.asarray(f, dtype=float)
+    df = f[1] - f[0]
+    metrics = {fs_.name: band_metrics(f, amplitude, fs_, tolerance=tolerance if fs_.slip else 0.0,
+                                      median_width_hz=median_width_hz) for fs_ in faults}
+    names = [fs_.name for fs_ in faults]
+    if len(set(names)) != len(names):
+        raise ValueError(f"fault names {names} must be unique")
+    standing = {n: [b for b in metrics[n] if b.ratio_db >= line_db] for n in names}
+    if reference is not None:
+        f_ref, a_ref = (np.asarray(v, dtype=float) for v in reference)
+        d_ref = f_ref[1] - f_ref[0]
+        gain = 10 ** (reference_db / 20)
+
+        def above(b):
+            j = int(round(b.peak_hz / d_ref))
+            if j < 1 or j >= f_ref.size - 1:
+                return True
+            return b.peak >= gain * float(np.max(a_ref[max(j - 1, 0):j + 2]))
+
+        standing = {n: [b for b in v if above(b)] for n, v in standing.items()}
+    count = {n: len(v) for n, v in standing.items()}
+    claims: dict = {}
+    for n in names:
+        for b in standing[n]:
+            claims.setdefault(int(round(b.peak_hz / df)), []).append((n, b))
+
+    def claimants(i):  # peaks one bin apart are one line
+        return claims.get(i, []) + claims.get(i - 1, []) + claims.get(i + 1, [])
+
+    # a family's support: its standing lines that no other family claims
+    unique = {n: 0 for n in names}
+    for n in names:
+        for b in standing[n]:
+            if {m for m, _ in claimants(int(round(b.peak_hz / df)))} == {n}:
+                unique[n] += 1
+    owner = {}
+    for i in sorted(claims):
+        best = max(claimants(i), key=lambda nb: (unique[nb[0]], count[nb[0]],
+                                                 -abs(nb[1].peak_hz - nb[1].centre_hz)))
+        for n, b in claims[i]:
+            owner[(n, id(b))] = best[0]
+    out = []
+    for fs_ in faults:
+        n = fs_.name
+        bands = metrics[n]
+        score, first = _central_score(fs_, bands, f)
+        own = [b for b in standing[n] if owner[(n, id(b))] == n]
+        lost = [b for b in standing[n] if owner[(n, id(b))] != n]
+        harm = [b for b in own if b.mod == 0]
+        present, reason = False, ""
+        if fs_.reference:
+            reason = "reference family (not a fault)"
+        elif fs_.needs_reference and reference is None:
+            reason = ("its lines are also the healthy machine's; give a healthy reference to "
+                      "tell them apart")
+        elif len(harm) < 2:
+            reason = (f"{len(harm)} of its harmonics stand {line_db:g} dB above the local "
+                      "median and are its own (2 needed)")
+        elif fs_.required and fs_.modulations():
+            ks = {b.k for b in harm}
+            side = [b for b in own if b.mod == 1 and abs(b.l) == 1 and b.k in ks]
+            present = bool(side)
+            reason = (f"{len(harm)} harmonics with {len(side)} first sidebands standing" if side
+                      else f"{len(harm)} harmonics stand but none has its required sideband")
+        else:
+            present = True
+            reason = f"{len(harm)} harmonics standing"
+        out.append(FaultAssessment(n, score, first.peak_hz, score >= threshold_db, present,
+                                   reason, own, lost, bands, fs_.reference))
+    faults_only = [a for a in out if not a.reference]
+    faults_only.sort(key=lambda r: r.score, reverse=True)
+    return faults_only

@@ -1,50 +1,218 @@
-"""``epicycle diagnose FILE``: the benchmark pipeline on a measured signal."""
+"""``epicycle diagnose FILE``: the benchmark pipeline on a measured signal.
+
+Two kinds of machine:
+
+* a fixed-axis bearing (inner race on the shaft, outer race fixed: the CWRU rig):
+  ``--bearing NAME`` or ``--geometry D_BALL D_PITCH N`` and the shaft speed (``--rpm`` or
+  the file's);
+* a planetary gearbox (``--gearbox SCENARIO.toml``, or ``--teeth ZS ZP ZR --bearing NAME
+  --planets N``): the planet-bearing and gear-tooth families of
+  :func:`epicycle.lines.planetary_specs`, for a signal measured in the carrier frame
+  (carrier IAS, a sensor on the carrier) or in the fixed frame (a housing sensor),
+  ``--frame carrier|fixed``; the speed from ``--carrier-rpm`` or ``--input-rpm`` (sun),
+  else from an epicycle result file's own frequencies, else from the scenario's
+  operating point.
+
+Each family is scored and its presence decided by :func:`epicycle.dsp.bands.assess_faults`
+(the rule is in that module's docstring); ``--reference HEALTHY_FILE`` fits the linear
+prediction on a healthy record of the same machine (the benchmark method).
+"""
 
 from __future__ import annotations
 
+import argparse
 import json
 from pathlib import Path
 
 from epicycle.kinematics import CATALOGUE, bearing_frequencies
 
-from .bands import DETECTION_DB, FaultSpec, rank_faults
+from .bands import DETECTION_DB, LINE_DB, FaultSpec, assess_faults
 from .io import read_signal, resolve
 from .pipeline import benchmark
 
 BEARINGS = CATALOGUE  # (ball diameter, pitch diameter, balls), shared with the model
 
-def diagnose(path, *, channel=None, fs=None, rpm=None, bearing="6205", geometry=None,
-             band="emd", tolerance=0.02, threshold_db=DETECTION_DB, figures=None):
-    """Run the pipeline on a file and rank inner/outer/ball/cage faults.
 
-    Returns a dict (the ``--json`` output).
+def fixed_axis_specs(fr: float, bf) -> list:
+    """Families of a fixed-axis bearing with the inner race turning at ``fr`` (Hz).
+
+    Inner race: ``k BPFI +/- l fr`` (required: the defect turns through the load zone)
+    and ``+/- FTF``; outer race (fixed, in the load zone): ``k BPFO`` with the cage-rate
+    lines ``l FTF`` and sidebands ``+/- l FTF`` that a ball set of unequal balls produces
+    (``BPFO = n_b FTF`` exactly) and the shaft-rate sidebands a load that varies with the
+    shaft (unbalance, misalignment) puts on them; ball: ``k 2 BSF +/- l FTF`` (required: the ball carries
+    its defect round with the cage); the three with their half-order lines (period
+    doubling); cage: ``k FTF``; shaft harmonics as a reference.
     """
+    top = 4 * bf.bpfi + 3 * fr
+    return [FaultSpec("inner", bf.bpfi, fr, 4, 2, extra=((bf.cage, 1, False),), required=True,
+                      half_orders=True),
+            FaultSpec("outer", bf.bpfo, 0.0, 4, 0, extra=((bf.cage, 4, True), (fr, 2, False)),
+                      half_orders=True),
+            FaultSpec("ball", bf.bsf2, bf.cage, 4, 2, required=True, half_orders=True),
+            FaultSpec("cage", bf.cage, 0.0, 4, 0),
+            FaultSpec("shaft", fr, 0.0, max(int(top / fr), 1), 0, reference=True, slip=False)]
+
+
+def _planetary_kinematics(path, meas, *, gearbox, teeth, bearing, geometry, planets,
+                          input_rpm, carrier_rpm):
+    """(frequencies dict, planets, description) of the gearbox being diagnosed."""
+    from epicycle.kinematics import carrier_speed_for_outer_race, gear_speeds, planetary_frequencies
+    if input_rpm is not None and carrier_rpm is not None:
+        raise ValueError("give --input-rpm or --carrier-rpm, not both")
+    for name, v in (("input-rpm", input_rpm), ("carrier-rpm", carrier_rpm)):
+        if v is not None and not (v == v and 0 < v < 1e6):
+            raise ValueError(f"--{name} {v!r} must be a positive speed below 1e6 rpm")
+    f_scenario = None
+    if gearbox is not None:
+        from epicycle.simulation import scenario as scn
+        sc = scn.load(gearbox)
+        g = sc.data["gearbox"]
+        zs, zp, zr = g["z_sun"], g["z_planet"], g["z_ring"]
+        geo = scn.geometry(sc.data["bearing"])
+        d_ball, d_pitch, n_balls, alpha = geo.d_ball, geo.d_pitch, geo.n_balls, geo.contact_angle
+        n_planets = sc.data["model"].get("planets", 3)
+        if planets is not None and planets != n_planets:
+            raise ValueError(f"--planets {planets} contradicts {gearbox} (planets = {n_planets})")
+        omega_c = carrier_speed_for_outer_race(sc.data["operating"]["outer_race_speed"], zp, zr)
+        f_scenario = omega_c / (2 * 3.141592653589793)
+        desc = f"gearbox of {gearbox}"
+    else:
+        if teeth is None or planets is None:
+            raise ValueError("a planetary diagnosis needs --gearbox SCENARIO.toml, or --teeth ZS ZP "
+                             "ZR with --bearing (or --geometry) and --planets")
+        zs, zp, zr = teeth
+        for name, z in (("ZS", zs), ("ZP", zp), ("ZR", zr)):
+            if z < 3:
+                raise ValueError(f"--teeth {name} = {z} must be a tooth number >= 3")
+        if zr != zs + 2 * zp:
+            raise ValueError(f"--teeth: ZR = {zr} must equal ZS + 2 ZP = {zs + 2 * zp}")
+        if planets < 1:
+            raise ValueError(f"--planets {planets} must be >= 1")
+        d_ball, d_pitch, n_balls = geometry if geometry is not None else _catalogue(bearing)
+        alpha = 0.0
+        n_planets = planets
+        desc = f"planetary {zs}/{zp}/{zr}, {planets} planets"
+    stated = None
+    if meas.frequencies is not None:
+        stated = meas.frequencies["f_c"]
+    f_c = None
+    if carrier_rpm is not None:
+        f_c = carrier_rpm / 60.0
+    elif input_rpm is not None:
+        f_c = input_rpm / 60.0 / gear_speeds(1.0, zs, zp, zr).sun
+    if f_c is not None and stated is not None and abs(f_c - stated) > 1e-6 * stated:
+        raise ValueError(f"the speed given (carrier {60 * f_c:g} rpm) contradicts the file {path}, "
+                         f"recorded at carrier {60 * stated:g} rpm")
+    f_c = f_c if f_c is not None else stated if stated is not None else f_scenario
+    if f_c is None:
+        raise ValueError(f"{path} does not state the speed; give --carrier-rpm or --input-rpm")
+    freqs = planetary_frequencies(f_c, zr, zp, d_ball, d_pitch, int(n_balls), alpha, z_sun=zs)
+    return freqs.as_dict(), n_planets, desc
+
+
+def _catalogue(bearing):
+    if bearing not in BEARINGS:
+        raise ValueError(f"--bearing {bearing!r} unknown; known: {sorted(BEARINGS)} (or give "
+                         "--geometry D_BALL D_PITCH N_BALLS)")
+    return BEARINGS[bearing]
+
+
+REFERENCE_LINE_DB = 12.0
+"""The line threshold when a healthy reference is given, dB.  The reference rule (a line
+must also stand 6 dB above the healthy record) then removes the lines of the healthy
+machine, so the threshold only guards against noise: 12 dB is 4 x the local median
+amplitude, which a Rayleigh-distributed noise amplitude exceeds with probability
+``exp(-ln 2 x 16) = 1.5e-5`` per bin.  Without a reference, :data:`LINE_DB` (20 dB) also
+guards against lines of mechanisms outside the families (CWRU record 130: 16 dB lines at
+1.5 BPFO)."""
+
+
+def default_steps(planetary: bool) -> dict:
+    """Pipeline steps by machine, as measured (docs/results.md): a fixed-axis bearing,
+    LP + MED + EMD (the paper's pipeline; on the CWRU records the kurtogram misranks 222
+    and marks inner present on 130); a planetary gearbox, LP + envelope (on the simulated
+    carrier IAS and housing sensor at 0 dB SNR, MED and EMD lose the spalls' lines)."""
+    return {"med": not planetary, "band": None if planetary else "emd"}
+
+
+def diagnose(path, *, channel=None, fs=None, rpm=None, bearing="6205", geometry=None,
+             band="default", med=None, tolerance=0.02, threshold_db=DETECTION_DB,
+             line_db=None, figures=None, gearbox=None, teeth=None, planets=None,
+             input_rpm=None, carrier_rpm=None, frame="carrier", reference=None,
+             reference_channel=None):
+    """Run the pipeline on a file, score the candidate faults and say which are present.
+
+    ``band`` (``"emd"``, ``"kurtogram"``, None) and ``med`` default to
+    :func:`default_steps`; ``line_db`` to :data:`LINE_DB`, or :data:`REFERENCE_LINE_DB`
+    with a ``reference``.  Returns a dict (the ``--json`` output).
+    """
+    if frame not in ("carrier", "fixed"):
+        raise ValueError(f"--frame {frame!r} must be 'carrier' or 'fixed'")
+    if band not in ("default", "emd", "kurtogram", None):
+        raise ValueError(f"--band {band!r} must be 'emd', 'kurtogram' or 'none'")
+    if line_db is None:
+        line_db = REFERENCE_LINE_DB if reference is not None else LINE_DB
     meas = read_signal(path, channel=channel)
     fs = resolve(fs, meas.fs, "fs", path)
-    rpm = resolve(rpm, meas.rpm, "rpm", path)
-    if geometry is not None:
-        d_ball, d_pitch, n_balls = geometry
+    planetary = gearbox is not None or teeth is not None
+    if planetary:
+        if rpm is not None:
+            raise ValueError("--rpm is the shaft speed of a fixed-axis bearing; for a planetary "
+                             "gearbox give --carrier-rpm or --input-rpm")
+        freqs, n_planets, machine = _planetary_kinematics(
+            path, meas, gearbox=gearbox, teeth=teeth, bearing=bearing, geometry=geometry,
+            planets=planets, input_rpm=input_rpm, carrier_rpm=carrier_rpm)
+        from epicycle.lines import planetary_specs
+        faults = planetary_specs(freqs, n_planets, frame=frame)
+        characteristic = {k: freqs[k] for k in ("f_c", "f_o_c", "f_cg_c", "bpfi_c", "bpfo_c",
+                                                "bsf2_c", "f_s_c", "f_mesh")}
+        speed = {"carrier_rpm": 60 * freqs["f_c"]}
     else:
-        if bearing not in BEARINGS:
-            raise ValueError(f"--bearing {bearing!r} unknown; known: {sorted(BEARINGS)} (or give "
-                             "--geometry D_BALL D_PITCH N_BALLS)")
-        d_ball, d_pitch, n_balls = BEARINGS[bearing]
-    fr = rpm / 60.0
-    bf = bearing_frequencies(d_ball, d_pitch, int(n_balls), f_inner=fr, f_outer=0.0)
-    faults = [FaultSpec("inner", bf.bpfi, fr, 3, 2), FaultSpec("outer", bf.bpfo, 0.0, 3, 0),
-              FaultSpec("ball", bf.bsf2, bf.cage, 3, 2), FaultSpec("cage", bf.cage, 0.0, 3, 0)]
-    res = benchmark(meas.signal, fs=fs, band=band)
-    ranking = rank_faults(res.frequencies, res.squared_spectrum, faults, tolerance=tolerance,
-                          threshold_db=threshold_db)
+        rpm = resolve(rpm, meas.rpm, "rpm", path)
+        d_ball, d_pitch, n_balls = geometry if geometry is not None else _catalogue(bearing)
+        fr = rpm / 60.0
+        bf = bearing_frequencies(d_ball, d_pitch, int(n_balls), f_inner=fr, f_outer=0.0)
+        faults = fixed_axis_specs(fr, bf)
+        characteristic = {"bpfi": bf.bpfi, "bpfo": bf.bpfo, "bsf2": bf.bsf2, "ftf": bf.cage,
+                          "shaft": fr}
+        speed = {"rpm": rpm}
+        machine = "fixed-axis bearing"
+    steps = default_steps(planetary)
+    if band != "default":
+        steps["band"] = band
+    if med is not None:
+        steps["med"] = bool(med)
+    ref = ref_spec = None
+    if reference is not None:
+        rmeas = read_signal(reference, channel=reference_channel or meas.channel)
+        resolve(fs, rmeas.fs, "fs", reference)
+        ref = rmeas.signal
+        rres = benchmark(ref, fs=fs, lp=True, reference=ref, **steps)
+        ref_spec = (rres.frequencies, rres.squared_spectrum)
+    res = benchmark(meas.signal, fs=fs, lp=True, reference=ref, **steps)
+    ranking = assess_faults(res.frequencies, res.squared_spectrum, faults, tolerance=tolerance,
+                            threshold_db=threshold_db, line_db=line_db, reference=ref_spec)
+    band = steps["band"]
+    specs = {f.name: f for f in faults}
+
+    def line(b):
+        return {"hz": round(b.peak_hz, 4), "k": b.k, "modulation": b.mod, "l": b.l,
+                "ratio_db": round(b.ratio_db, 2)}
+
     out = {
-        "file": str(path), "channel": meas.channel, "fs": fs, "rpm": rpm, "band": band,
-        "detection_threshold_db": threshold_db, "tolerance": tolerance,
-        "characteristic_hz": {"bpfi": bf.bpfi, "bpfo": bf.bpfo, "bsf2": bf.bsf2,
-                              "ftf": bf.cage, "shaft": fr},
+        "file": str(path), "channel": meas.channel, "fs": fs, **speed, "machine": machine,
+        "frame": frame if planetary else "fixed-axis", "band": band, "med": steps["med"],
+        "reference": None if reference is None else str(reference),
+        "detection_threshold_db": threshold_db, "line_threshold_db": line_db,
+        "tolerance": tolerance, "characteristic_hz": characteristic,
         "ranking": [{"fault": r.fault, "score": round(r.score, 3),
                      "frequency_hz": round(r.frequency_hz, 4), "detected": r.detected,
-                     "expected_hz": next(f.frequency for f in faults if f.name == r.fault)}
+                     "present": r.present, "reason": r.reason,
+                     "confirming": [line(b) for b in r.confirming],
+                     "expected_hz": specs[r.fault].frequency}
                     for r in ranking],
+        "present": [r.fault for r in ranking if r.present],
         "timings_s": {k: round(v, 3) for k, v in res.timings.items()},
     }
     if figures:
@@ -52,9 +220,10 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing="6205", geometry=
         folder = Path(figures)
         folder.mkdir(parents=True, exist_ok=True)
         stem = Path(path).stem
+        shown = [specs[r.fault] for r in ranking[:4]]
         out["figures"] = [
             str(plot_pipeline(res, folder / f"{stem}_pipeline.png", max_time_s=0.5)),
-            str(plot_envelope_spectrum(res.frequencies, res.squared_spectrum, faults,
+            str(plot_envelope_spectrum(res.frequencies, res.squared_spectrum, shown,
                                        ranking=ranking, title=f"{stem}: squared envelope spectrum",
                                        path=folder / f"{stem}_envelope.png",
                                        unit="squared-envelope amplitude"))]
@@ -64,38 +233,77 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing="6205", geometry=
 def cmd_diagnose(args) -> int:
     geometry = None
     if args.geometry:
-        d_ball, d_pitch, n = args.geometry
-        geometry = (float(d_ball), float(d_pitch), int(n))
+        try:
+            d_ball, d_pitch, n = args.geometry
+            geometry = (float(d_ball), float(d_pitch), int(n))
+        except ValueError:
+            raise ValueError(f"--geometry {' '.join(args.geometry)}: give D_BALL D_PITCH (numbers) "
+                             "and N_BALLS (an integer)") from None
+    band = {"default": "default", "none": None}.get(args.band, args.band)
     out = diagnose(args.file, channel=args.channel, fs=args.fs, rpm=args.rpm,
-                   bearing=args.bearing, geometry=geometry, band=args.band,
+                   bearing=args.bearing, geometry=geometry, band=band, med=args.med,
                    tolerance=args.tolerance, threshold_db=args.threshold_db,
-                   figures=args.figures)
+                   line_db=args.line_db, figures=args.figures, gearbox=args.gearbox,
+                   teeth=args.teeth, planets=args.planets, input_rpm=args.input_rpm,
+                   carrier_rpm=args.carrier_rpm, frame=args.frame, reference=args.reference)
     if args.json:
         print(json.dumps(out, indent=1))
         return 0
-    print(f"{out['file']} [{out['channel']}], fs = {out['fs']:g} Hz, {out['rpm']:g} rpm, "
-          f"band isolation: {out['band']}")
-    print(f"{'fault':8s} {'score (dB)':>10s} {'line (Hz)':>10s} {'expected':>9s}  detected")
+    what = f"{out['rpm']:g} rpm" if "rpm" in out else f"carrier {out['carrier_rpm']:g} rpm"
+    print(f"{out['file']} [{out['channel']}], fs = {out['fs']:g} Hz, {what}, {out['machine']} "
+          f"({out['frame']}), MED {'on' if out['med'] else 'off'}, band isolation: {out['band']}")
+    print(f"{'fault':13s} {'score (dB)':>10s} {'line (Hz)':>10s} {'expected':>9s}  present")
     for r in out["ranking"]:
-        print(f"{r['fault']:8s} {r['score']:10.1f} {r['frequency_hz']:10.2f} "
-              f"{r['expected_hz']:9.2f}  {'yes' if r['detected'] else 'no'}")
+        print(f"{r['fault']:13s} {r['score']:10.1f} {r['frequency_hz']:10.2f} "
+              f"{r['expected_hz']:9.2f}  {'yes' if r['present'] else 'no'}: {r['reason']}")
+    print(f"present: {', '.join(out['present']) or 'none'}")
     for f in out.get("figures", []):
         print(f"figure: {f}")
     return 0
 
 
+def _finite(text):
+    v = float(text)
+    if v != v or v in (float("inf"), float("-inf")):
+        raise ValueError
+    return v
+
+
 def register(sub):
-    p = sub.add_parser("diagnose", help="envelope diagnosis of a measured bearing signal")
+    p = sub.add_parser("diagnose", help="envelope diagnosis of a measured bearing or planetary "
+                       "gearbox signal")
     p.add_argument("file")
-    p.add_argument("--channel")
-    p.add_argument("--fs", type=float, help="sampling rate, Hz (if the file does not say)")
-    p.add_argument("--rpm", type=float, help="shaft speed, rpm (if the file does not say)")
+    p.add_argument("--channel", help="signal to read (epicycle results: e.g. carrier_speed, "
+                   "sensor_top)")
+    p.add_argument("--fs", type=_finite, help="sampling rate, Hz (if the file does not say)")
+    p.add_argument("--rpm", type=_finite, help="fixed-axis: shaft speed, rpm (if the file does "
+                   "not say)")
     p.add_argument("--bearing", default="6205", help=f"catalogue bearing: {sorted(BEARINGS)}")
     p.add_argument("--geometry", nargs=3, metavar=("D_BALL", "D_PITCH", "N_BALLS"),
                    help="bearing geometry instead of --bearing (same length unit)")
-    p.add_argument("--band", choices=["emd", "kurtogram"], default="emd")
-    p.add_argument("--tolerance", type=float, default=0.02, help="relative slip tolerance")
-    p.add_argument("--threshold-db", type=float, default=DETECTION_DB)
+    p.add_argument("--gearbox", metavar="SCENARIO.toml", help="planetary: the gearbox (geometry, "
+                   "bearing, planets; the speed if nothing else gives it)")
+    p.add_argument("--teeth", nargs=3, type=int, metavar=("ZS", "ZP", "ZR"),
+                   help="planetary without a scenario: tooth numbers (with --bearing, --planets)")
+    p.add_argument("--planets", type=int, help="planetary: number of planets")
+    p.add_argument("--input-rpm", type=_finite, help="planetary: sun (input) speed, rpm")
+    p.add_argument("--carrier-rpm", type=_finite, help="planetary: carrier speed, rpm")
+    p.add_argument("--frame", choices=["carrier", "fixed"], default="carrier",
+                   help="planetary: frame of the signal (carrier IAS or a housing sensor)")
+    p.add_argument("--reference", metavar="HEALTHY_FILE",
+                   help="a healthy record: the linear prediction is fitted on it")
+    p.add_argument("--band", choices=["default", "emd", "kurtogram", "none"], default="default",
+                   help="band isolation (default: emd for a fixed-axis bearing, none for a "
+                   "planetary gearbox)")
+    p.add_argument("--med", action=argparse.BooleanOptionalAction, default=None,
+                   help="minimum entropy deconvolution (default: on for a fixed-axis bearing, "
+                   "off for a planetary gearbox)")
+    p.add_argument("--tolerance", type=_finite, default=0.02, help="relative slip tolerance")
+    p.add_argument("--threshold-db", type=_finite, default=DETECTION_DB,
+                   help="score threshold of 'detected', dB")
+    p.add_argument("--line-db", type=_finite, default=None,
+                   help=f"a line stands this far above its local median, dB (for 'present'; "
+                   f"default {LINE_DB:g}, {REFERENCE_LINE_DB:g} with --reference)")
     p.add_argument("--figures", help="folder for the figures")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_diagnose)

@@ -24,6 +24,15 @@ from PyEMD import EMD
 
 from . import _checks
 
+MAX_SIFTS = 10
+"""Sifts per IMF at most.  PyEMD accepts a sifted component only when the Cauchy test
+*and* its extrema/zero-crossing test pass; on impulsive residuals (MED output) the second
+rarely does, so every IMF used to run to the cap (measured: 144 of 147 Cauchy tests
+passed, 49 sifts per IMF at a cap of 50).  Ten sifts is the fixed sifting number Huang
+et al. (2003, "A confidence limit for the empirical mode decomposition and Hilbert
+spectral analysis", Proc. R. Soc. A 459) found to give stable IMFs; it costs a fifth of
+the old cap (bench/bench_dsp.py)."""
+
 
 class _CauchyEMD(EMD):
     """PyEMD's EMD with the Cauchy-type (energy-normalised) IMF test only."""
@@ -48,7 +57,7 @@ class EMDResult:
     residue: np.ndarray
 
 
-def emd(x, *, max_imfs: int = 8, sd_threshold: float = 0.2, max_sifts: int = 50,
+def emd(x, *, max_imfs: int = 8, sd_threshold: float = 0.2, max_sifts: int = MAX_SIFTS,
         axis: int = -1) -> EMDResult:
     """Decompose ``x`` into intrinsic mode functions.
 
@@ -60,7 +69,7 @@ def emd(x, *, max_imfs: int = 8, sd_threshold: float = 0.2, max_sifts: int = 50,
     sd_threshold : float
         Cauchy-type stopping threshold; Huang et al. recommend 0.2-0.3.
     max_sifts : int
-        Hard bound on sifts per IMF.
+        Hard bound on sifts per IMF (default :data:`MAX_SIFTS`).
     """
     x = _checks.signal(x, "x", axis, min_length=16)
     if x.ndim != 1:

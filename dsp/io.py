@@ -16,11 +16,18 @@ import numpy as np
 
 @dataclass
 class Measurement:
+    """One channel of a file, and what the file states about it.
+
+    ``frequencies``: the kinematic frequencies an epicycle result file records (its
+    ``frequencies`` attribute, Hz), else None.
+    """
+
     signal: np.ndarray
     fs: float | None
     rpm: float | None
     channel: str
     source: str
+    frequencies: dict | None = None
 
 
 def _pick(names, channel, path):
@@ -42,7 +49,7 @@ def read_signal(path, *, channel: str | None = None) -> Measurement:
     if not path.is_file():
         raise ValueError(f"file {str(path)!r} does not exist")
     suffix = path.suffix.lower()
-    fs = rpm = None
+    fs = rpm = freqs = None
     if suffix == ".mat":
         from scipy.io import loadmat
         data = {k: v for k, v in loadmat(path).items() if not k.startswith("__")}
@@ -72,12 +79,21 @@ def read_signal(path, *, channel: str | None = None) -> Measurement:
         except ValueError as exc:
             raise ValueError(f"{path}: column {name!r} is not numeric ({exc})") from None
     elif suffix in (".h5", ".hdf5"):
+        import json
+
         import h5py
         with h5py.File(path, "r") as fh:
             names = []
             fh.visititems(lambda n, o: names.append(n) if isinstance(o, h5py.Dataset)
-                          and o.ndim == 1 and o.size > 16 else None)
+                          and o.ndim == 1 and o.size > 16 and n != "time" else None)
+            if channel is not None and channel not in names and f"signals/{channel}" in names:
+                channel = f"signals/{channel}"   # epicycle results: signals by their name
             name = _pick(names, channel, path)
+            if "frequencies" in fh.attrs:
+                try:
+                    freqs = json.loads(fh.attrs["frequencies"])
+                except (TypeError, ValueError):
+                    freqs = None
             ds = fh[name]
             sig = np.asarray(ds[...], dtype=float)
             for holder in (ds, ds.parent, fh):
@@ -87,7 +103,7 @@ def read_signal(path, *, channel: str | None = None) -> Measurement:
                     rpm = float(holder.attrs["rpm"])
     else:
         raise ValueError(f"{path}: unsupported file type {suffix!r} (use .mat, .csv, .npy, .h5)")
-    return Measurement(np.asarray(sig, dtype=float), fs, rpm, name, str(path))
+    return Measurement(np.asarray(sig, dtype=float), fs, rpm, name, str(path), freqs)
 
 
 def _is_float(text):

@@ -9,7 +9,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-_COLORS = {"inner": "tab:red", "outer": "tab:blue", "ball": "tab:green", "cage": "tab:purple"}
+_COLORS = {"inner": "tab:red", "outer": "tab:blue", "ball": "tab:green", "cage": "tab:purple",
+           "planet_tooth": "tab:brown", "sun_tooth": "tab:olive", "ring_tooth": "tab:pink",
+           "shaft": "tab:gray"}
 
 
 def _color(name, i=0):
@@ -45,7 +47,9 @@ def plot_pipeline(res, path=None, max_time_s: float | None = None):
 
 def plot_envelope_spectrum(f, amplitude, faults=(), *, ranking=None, fmax=None, title="",
                            path=None, unit="amplitude"):
-    """Envelope spectrum with markers at every line of each fault (k f + l s)."""
+    """Envelope spectrum with markers at every line of each fault (``k f`` solid, ``k f +/-
+    l s`` of its first modulation dotted) and, with ``ranking`` (scores or assessments),
+    each fault's score and whether it is detected or present."""
     fig, ax = plt.subplots(figsize=(9, 3.6), constrained_layout=True)
     fmax = fmax or min(f[-1], 5 * max((fl.frequency for fl in faults), default=f[-1] / 5))
     keep = f <= fmax
@@ -62,8 +66,11 @@ def plot_envelope_spectrum(f, amplitude, faults=(), *, ranking=None, fmax=None, 
             ax.axvline(c, color=col, lw=0.9 if l == 0 else 0.5, ls="-" if l == 0 else ":",
                        alpha=0.8, label=label)
     if ranking:
-        txt = "\n".join(f"{r.fault}: {r.score:.1f} dB" + (" (detected)" if r.detected else "")
-                        for r in ranking)
+        def status(r):
+            if getattr(r, "present", False):
+                return " (present)"
+            return " (detected)" if r.detected else ""
+        txt = "\n".join(f"{r.fault}: {r.score:.1f} dB{status(r)}" for r in ranking)
         ax.text(0.99, 0.97, txt, transform=ax.transAxes, ha="right", va="top", fontsize=8,
                 bbox=dict(fc="white", ec="0.7"))
     ax.set_xlim(0, fmax)

@@ -465,6 +465,62 @@ def aliases(freqs: PlanetaryFrequencies | dict, fs: float, *, fmax: float = 1000
     return sorted(out.values())
 
 
+def planetary_specs(freqs: PlanetaryFrequencies | dict, n_planets: int, *, frame: str = "carrier",
+                    harmonics: int = 4):
+    """The fault families a diagnosis of a planetary gearbox searches, as
+    :class:`epicycle.dsp.bands.FaultSpec` (docs/lines.md; the same kinematics as the
+    simulator and the catalogue).
+
+    Planet bearing (inner race on the pin, outer race in the planet, balls) and gear tooth
+    faults (sun, planet, ring), plus the gear mesh as a reference family that competes for
+    lines but is never a fault.  In the carrier frame (carrier IAS, a carrier-mounted
+    sensor): inner ``k BPFI^c`` (a defect fixed in that frame: no sideband; these are the
+    healthy bearings' varying-compliance lines too, so it needs a healthy reference), outer
+    ``k BPFO^c +/- l f_o^c`` (required: the defect turns through the load zone), ball
+    ``k 2 f_b^c +/- l f_cg^c`` (required), sun tooth ``k N f_s^c`` (a sun tooth meets the N
+    planets once each per revolution relative to the carrier), planet tooth ``k f_o^c``
+    (it meets the sun and the ring once each per revolution), ring tooth ``k N f_c`` (each
+    planet passes it once per carrier revolution).  In the fixed frame (a housing sensor)
+    every family also carries ``+/- f_c`` sidebands (the carrier turns the planets past
+    the sensor), and the carrier rotation's harmonics ``k f_c`` (the planet pass ``k N f_c``
+    among them) are a reference family; a ring tooth fault (``k N f_c``) then cannot be
+    told from the planet pass by its positions.  Gear families do not slip.
+    """
+    from epicycle.dsp.bands import FaultSpec
+    fr = freqs.as_dict() if hasattr(freqs, "as_dict") else dict(freqs)
+    if frame not in ("carrier", "fixed"):
+        raise ValueError(f"frame = {frame!r} must be 'carrier' or 'fixed'")
+    if not (isinstance(n_planets, int) and n_planets >= 1):
+        raise ValueError(f"planets = {n_planets!r} must be an integer >= 1")
+    fixed = ((fr["f_c"], 1, False),) if frame == "fixed" else ()
+    K = harmonics
+    specs = [
+        FaultSpec("inner", fr["bpfi_c"], 0.0, K, 0, extra=fixed, needs_reference=True,
+                  half_orders=True),
+        # the defect turning through the load zone: sidebands, and the modulation's own
+        # lines l f_o^c (l f_cg^c for a ball) as the catalogue's k = 0 lines; bearing
+        # families own their half-order lines (period doubling, docs/lines.md)
+        FaultSpec("outer", fr["bpfo_c"], fr["f_o_c"], K, 2,
+                  extra=((fr["f_o_c"], 3, True),) + fixed, required=True, half_orders=True),
+        FaultSpec("ball", fr["bsf2_c"], fr["f_cg_c"], K, 2,
+                  extra=((fr["f_cg_c"], 3, True),) + fixed, required=True, half_orders=True),
+        # gears are positive drives: their lines do not slip
+        FaultSpec("sun_tooth", n_planets * fr["f_s_c"], fr["f_s_c"], K, 1, extra=fixed,
+                  slip=False),
+        FaultSpec("planet_tooth", fr["f_o_c"], 0.0, 2 * K, 0, extra=fixed, slip=False),
+        FaultSpec("ring_tooth", n_planets * fr["f_c"], fr["f_c"], K, 1, extra=fixed, slip=False),
+        FaultSpec("mesh", fr["f_mesh"], fr["bpfi_c"], 2, 2, extra=fixed, reference=True,
+                  slip=False),
+    ]
+    if frame == "fixed":
+        # a fault on one planet passes the sensor once per carrier revolution: the
+        # transfer-path window modulates at the first harmonics of f_c (up to 2 N, the
+        # planet pass N f_c among them), which are the carrier's, not a fault's
+        specs.append(FaultSpec("carrier_rotation", fr["f_c"], 0.0, 2 * n_planets, 0,
+                               reference=True, slip=False))
+    return specs
+
+
 def fault_signatures(faults, n_balls: int):
     """``[(kind, LineSignature)]`` of scenario faults (``[[faults]]`` tables)."""
     from epicycle.model.faults import line_signature

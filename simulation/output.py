@@ -32,8 +32,107 @@ import numpy as np
 FORMAT = "epicycle-result-1"
 
 
-def signals_from_states(model, t, ys, p):
-    """Named signals (arrays, unit, description) from recorded states."""
+def hann_window(delta, width):
+    """Transfer-path weight of a planet ``delta`` rad from a sensor (McFadden & Smith
+    1985): ``cos^2(pi delta / width)`` within ``|delta| <= width / 2``, 0 beyond."""
+    d = np.angle(np.exp(1j * np.asarray(delta, dtype=float)))     # wrapped to (-pi, pi]
+    return np.where(np.abs(d) <= width / 2, np.cos(np.pi * d / width) ** 2, 0.0)
+
+
+def planet_forces(model, col, p):
+    """Each planet's forces for the sensors, carrier frame: ``(fx, fy, f_spr)`` with its
+    force on the ring side, the ring-mesh force on the ring ``-F (cos, sin)(pi/2 + alpha_r
+    + psi_i)`` plus its bearing's ball loads ``sum_j Q_j (cos, sin)(phi_j)``, and the force
+    of its bearing's sprung-mass spring (along y; 0 without ball bearings) (N; arrays over
+    the samples in ``col``)."""
+    pv = dict(zip(model.param_names, p))
+    opts = model.options
+    out = []
+    for i in range(1, opts.planets + 1):
+        phi = np.pi / 2 + pv["alpha_r"] + pv[f"psi_{i}"]
+        f = -np.asarray(col[f"F_rp{i}_mesh"], dtype=float)
+        fx, fy = f * np.cos(phi), f * np.sin(phi)
+        if opts.support == "ball":
+            cage = np.asarray(col[f"cage_bearing{i}"], dtype=float) + pv["cage0"]
+            for j in range(opts.balls):
+                a = 2 * np.pi * j / opts.balls + cage
+                q = np.asarray(col[f"F_bearing{i}_b{j + 1}"], dtype=float)
+                fx = fx + q * np.cos(a)
+                fy = fy + q * np.sin(a)
+        spr = np.asarray(col[f"F_spr{i}_y"], dtype=float) if f"F_spr{i}_y" in col else 0.0 * fx
+        out.append((fx, fy, spr))
+    return out
+
+
+def sensor_signals(model, col, ys, p, sensors, static=None):
+    """Fixed sensors on the ring (``[[sensors]]``): the planet-pass transfer-path model.
+
+    Two paths from each planet, both weighted by a Hann window of the planet's angular
+    distance to the sensor (McFadden & Smith 1985, "An explanation for the asymmetry of
+    the modulation sidebands about the tooth meshing frequency in epicyclic gear
+    vibration"; the window Inalpolat & Kahraman 2009 use too) and projected on the
+    sensor's radial direction ``n_s`` in the fixed frame:
+
+    * the planet's dynamic force on the ring side (:func:`planet_forces` minus its value
+      at the static equilibrium, ``static``: a constant load moving round the ring is a
+      slow deflection, not vibration) over the path's effective mass (default the ring's);
+    * the vibration of its bearing's sprung mass, the dynamic force of its spring over its
+      mass (along the carrier frame's y axis): the bearing's high-frequency resonance,
+      where Sawalhi & Randall (2008) take the measured response of their bearing model.
+
+    ``a_s = sum_i w(psi_i + theta_c - angle) n_s . R(theta_c) [(F_i - F_i,static)/m
+    + (F_spr,i - F_spr,i,static)/m_spr e_y]`` (m/s^2).  Record at ``fs`` above twice the
+    sprung-mass resonance (6 kHz by default) to keep that path: below it the anti-alias
+    filter removes it.
+    """
+    if not sensors:
+        return {}
+    idx = {s: i for i, s in enumerate(model.states)}
+    pv = dict(zip(model.param_names, p))
+    th_c = ys[:, idx["q_th_carrier"]]
+    c, s = np.cos(th_c), np.sin(th_c)
+    forces = planet_forces(model, col, p)
+    if static is not None:
+        forces = [(fx - sx, fy - sy, fs_ - ss) for (fx, fy, fs_), (sx, sy, ss)
+                  in zip(forces, static)]
+    m_spr = pv.get("m_spr", 1.0)
+    out = {}
+    for sen in sensors:
+        angle, width = float(sen["angle"]), float(sen.get("width", np.pi))
+        mass = float(sen.get("mass", pv["m_r"]))
+        n = np.array([np.cos(angle), np.sin(angle)])
+        acc = np.zeros(len(th_c))
+        for i, (fx, fy, f_spr) in enumerate(forces, start=1):
+            w = hann_window(pv[f"psi_{i}"] + th_c - angle, width)
+            ax, ay = fx / mass, fy / mass + f_spr / m_spr
+            gx, gy = c * ax - s * ay, s * ax + c * ay      # fixed frame
+            acc += w * (n[0] * gx + n[1] * gy)
+        out[f"sensor_{sen['name']}"] = (acc, "m/s^2", f"fixed sensor {sen['name']} at "
+                                        f"{angle:.4g} rad on the ring, Hann transfer path of "
+                                        f"{width:.4g} rad, path mass {mass:.4g} kg: dynamic "
+                                        "planet forces and bearing sprung masses")
+    return out
+
+
+def add_noise(signals: dict, snr_db: float, seed: int) -> dict:
+    """Each recorded channel plus white Gaussian noise at ``snr_db`` (signal variance over
+    noise variance, per channel), from a generator seeded by ``seed`` and the signal's
+    name (reproducible, independent between signals)."""
+    import zlib
+    out = {}
+    for name, (arr, unit, doc) in signals.items():
+        arr = np.asarray(arr, dtype=float)
+        rng = np.random.default_rng(np.random.SeedSequence([int(seed), zlib.crc32(name.encode())]))
+        flat = arr.reshape(len(arr), -1)
+        sd = np.std(flat, axis=0) * 10 ** (-snr_db / 20)
+        noisy = flat + rng.standard_normal(flat.shape) * sd
+        out[name] = (noisy.reshape(arr.shape), unit, f"{doc} (+ white noise, SNR {snr_db:g} dB)")
+    return out
+
+
+def signals_from_states(model, t, ys, p, sensors=(), static=None):
+    """Named signals (arrays, unit, description) from recorded states; ``sensors`` and
+    ``static`` (each planet's static force, carrier frame) for :func:`sensor_signals`."""
     out = model.outputs_many(t, ys, p) if len(t) else np.empty((0, len(model.output_names)))
     col = {n: out[:, i] for i, n in enumerate(model.output_names)}
     idx = {s: i for i, s in enumerate(model.states)}
@@ -72,6 +171,7 @@ def signals_from_states(model, t, ys, p):
         sig["sprung_acceleration"] = (
             np.stack([col[f"ay_sprung{i}"] for i in range(1, n_p + 1)], axis=1), "m/s^2",
             "sprung mass acceleration, fixed-frame Y component of its motion")
+    sig.update(sensor_signals(model, col, ys, p, sensors, static))
     return sig
 
 

@@ -19,7 +19,7 @@ from epicycle.kinematics import carrier_speed_for_outer_race, planetary_frequenc
 from . import recording
 from . import scenario as scn
 from .integrate import SimulationError, integrate, kinematic_state, likely_cause, static_equilibrium
-from .output import signals_from_states, write_result
+from .output import add_noise, planet_forces, signals_from_states, write_result
 
 
 @lru_cache(maxsize=8)
@@ -121,14 +121,31 @@ def simulate(sc: scn.Scenario, out_path, *, duration: float | None = None, progr
     y0, eq = (y_eq, _) if t_start == 0.0 else static_equilibrium(model, p, y_kin, t0=t_start)
     n_int = (n_out - 1 + 2 * half) * q + 1
     t_int = t_first + np.arange(n_int) / (q * fs)
-    recorder = recording.SignalRecorder(lambda t, ys: signals_from_states(model, t, ys, p),
-                                        plan["filter"], n_out, keep_state=save_state)
+    sensors = sc.data.get("sensors", [])
+    static = None
+    if sensors:   # each planet's static force (carrier frame): the sensors see the rest
+        eq_out = model.outputs(0.0, y_eq, p)
+        static = [(float(fx[0]), float(fy[0]), float(np.atleast_1d(fs_)[0])) for fx, fy, fs_
+                  in planet_forces(model, {n: np.atleast_1d(v)
+                                           for n, v in zip(model.output_names, eq_out)}, p)]
+    recorder = recording.SignalRecorder(
+        lambda t, ys: signals_from_states(model, t, ys, p, sensors, static), plan["filter"],
+        n_out, keep_state=save_state)
+    snr = sim.get("noise_snr_db")
+
+    def finished():  # the decimated signals, with the measurement noise if asked for
+        signals, state = recorder.result()
+        if snr is not None:
+            signals = add_noise(signals, snr, sim.get("seed", 0))
+        return signals, state
+
     attrs = {"package_version": epicycle.__version__, "scenario_name": sc.name,
              "scenario_hash": sc.content_hash, "scenario_toml": sc.to_toml(),
              "model_hash": model.meta["model_hash"], "module": model.meta["module"],
              "model_options": opts.as_dict(), "fs": float(fs), "run_in": float(run_in),
              "duration": float(dur), "equilibrium": eq, "frequencies": frequencies(sc),
-             "recording": plan["info"]}
+             "recording": plan["info"], "noise_snr_db": "none" if snr is None else float(snr),
+             "seed": int(sim.get("seed", 0))}
     t_out = run_in + np.arange(n_out) / fs
     try:
         res = integrate(model, p, y0, t_start=t_start, t_end=float(t_int[-1]), t_record=t_int,
@@ -139,7 +156,7 @@ def simulate(sc: scn.Scenario, out_path, *, duration: float | None = None, progr
         part = exc.result
         cause = likely_cause(model, recorder.last_state if recorder.last_state is not None
                              else y0)
-        signals, state = recorder.result()
+        signals, state = finished()
         n = recorder.samples
         attrs.update(complete=False, message=f"{exc}; likely cause: {cause}",
                      t_reached=float(part.stats.get("t_reached", 0.0)), integrator=part.stats)
@@ -152,7 +169,7 @@ def simulate(sc: scn.Scenario, out_path, *, duration: float | None = None, progr
     res.stats["wall_total_s"] = time.perf_counter() - t_wall
     attrs.update(complete=True, message=res.message, t_reached=float(res.stats["t_reached"]),
                  integrator=res.stats)
-    signals, state = recorder.result()
+    signals, state = finished()
     if recorder.samples != n_out:  # pragma: no cover - a bookkeeping error, never expected
         raise RuntimeError(f"recorder produced {recorder.samples} of {n_out} samples")
     return write_result(out_path, t=t_out - run_in, signals=signals, attrs=attrs,

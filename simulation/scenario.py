@@ -53,9 +53,13 @@ SCHEMA = {
                   "load_inertia": _NUM, "input_shaft_stiffness": _NUM,
                   "output_shaft_stiffness": _NUM, "speed_loop_bandwidth": _NUM},
     "simulation": {"run_in": _NUM, "duration": _NUM, "fs": _NUM, "integrator": str,
-                   "rtol": _NUM, "chunk": _NUM, "max_step": _NUM, "oversample": (int, str)},
+                   "rtol": _NUM, "chunk": _NUM, "max_step": _NUM, "oversample": (int, str),
+                   "noise_snr_db": _NUM, "seed": int},
     "parameters": None,  # raw model parameters, SI
 }
+SENSOR_KEYS = {"name": str, "angle": _NUM, "width": _NUM, "mass": _NUM}
+"""``[[sensors]]``: a fixed sensor on the ring (simulation/output.py sensor_signals)."""
+
 FAULT_KEYS = {
     "waviness": {"kind": str, "planet": int, "amp0": _NUM, "amp": _NUM, "order": _NUM,
                  "phase": _NUM, "ball": int},
@@ -141,8 +145,8 @@ def validate(data: dict, source: str = "<dict>") -> None:
         raise ScenarioError(f"{source}: {key} = {value!r}: {rule}")
 
     for sec in data:
-        if sec not in SCHEMA and sec != "faults":
-            err(f"[{sec}]", "...", f"unknown section (allowed: {sorted(SCHEMA) + ['faults']})")
+        if sec not in SCHEMA and sec not in ("faults", "sensors"):
+            err(f"[{sec}]", "...", f"unknown section (allowed: {sorted(SCHEMA) + ['faults', 'sensors']})")
     for sec, keys in SCHEMA.items():
         if sec not in data:
             err(f"[{sec}]", None, "section missing (or set base = \"default\")")
@@ -240,23 +244,54 @@ def validate(data: dict, source: str = "<dict>") -> None:
         if isinstance(ov, int) and not 1 <= ov <= 64:
             err("simulation.oversample", ov, "must be \"auto\" or an integer in 1..64 "
                 "(1: point samples, aliasing allowed)")
+    if "noise_snr_db" in s and not -40 <= s["noise_snr_db"] <= 200:
+        err("simulation.noise_snr_db", s["noise_snr_db"], "must be in [-40, 200] dB")
+    if "seed" in s and not 0 <= s["seed"] < 2 ** 63:
+        err("simulation.seed", s["seed"], "must be an integer >= 0")
+    def check_table(where, table, keys, what):
+        """Unknown keys and wrong types in one [[sensors]]/[[faults]] table."""
+        for k, v in table.items():
+            if k not in keys:
+                err(f"{where}.{k}", v, f"unknown key{what} (allowed: {sorted(keys)})")
+            if not _type_ok(v, keys[k]) or (keys[k] is _NUM and not math.isfinite(v)):
+                err(f"{where}.{k}", v, "must be a finite number" if keys[k] is _NUM else
+                    f"must be of type {keys[k].__name__}")
+
+    sensors = data.get("sensors", [])
+    if not isinstance(sensors, list):
+        err("sensors", sensors, "must be an array of tables [[sensors]]")
+    names = set()
+    for i, sen in enumerate(sensors):
+        where = f"sensors[{i}]"
+        if not isinstance(sen, dict):
+            err(where, sen, "must be a table with name, angle (rad), width (rad), mass (kg)")
+        check_table(where, sen, SENSOR_KEYS, "")
+        for k in ("name", "angle"):
+            if k not in sen:
+                err(f"{where}.{k}", None, "required for a sensor")
+        if not str(sen["name"]).isidentifier():
+            err(f"{where}.name", sen["name"], "must be an identifier (letters, digits, '_')")
+        if sen["name"] in names:
+            err(f"{where}.name", sen["name"], "a second sensor of that name")
+        names.add(sen["name"])
+        if "width" in sen and not 0 < sen["width"] <= 2 * math.pi:
+            err(f"{where}.width", sen["width"], "must be in (0, 2 pi] rad (the window's full width)")
+        if "mass" in sen and not sen["mass"] > 0:
+            err(f"{where}.mass", sen["mass"], "must be > 0 kg")
     faults = data.get("faults", [])
     if not isinstance(faults, list):
         err("faults", faults, "must be an array of tables [[faults]]")
     seen = set()
     for i, f in enumerate(faults):
         where = f"faults[{i}]"
+        if not isinstance(f, dict):
+            err(where, f, "must be a table with kind, planet and the kind's parameters")
         kind = f.get("kind")
         if kind not in FAULT_KINDS:
             err(f"{where}.kind", kind, f"must be one of {FAULT_KINDS}")
         family = kind.split("_")[1]
         keys = FAULT_KEYS[family]
-        for k, v in f.items():
-            if k not in keys:
-                err(f"{where}.{k}", v, f"unknown key for {kind} (allowed: {sorted(keys)})")
-            if not _type_ok(v, keys[k]) or (keys[k] is _NUM and not math.isfinite(v)):
-                err(f"{where}.{k}", v, "must be a finite number" if keys[k] is _NUM else
-                    f"must be of type {keys[k].__name__}")
+        check_table(where, f, keys, f" for {kind}")
         planet = f.get("planet", 1)
         if not 1 <= planet <= planets:
             err(f"{where}.planet", planet, f"must be in 1..{planets}")
@@ -374,15 +409,16 @@ def dumps_toml(data: dict) -> str:
 
     lines = []
     for sec, body in data.items():
-        if sec == "faults":
+        if sec in ("faults", "sensors"):
             continue
         lines.append(f"[{sec}]")
         for k, x in body.items():
             lines.append(f"{k} = {val(x)}")
         lines.append("")
-    for f in data.get("faults", []):
-        lines.append("[[faults]]")
-        for k, x in f.items():
-            lines.append(f"{k} = {val(x)}")
-        lines.append("")
+    for table in ("faults", "sensors"):
+        for f in data.get(table, []):
+            lines.append(f"[[{table}]]")
+            for k, x in f.items():
+                lines.append(f"{k} = {val(x)}")
+            lines.append("")
     return "\n".join(lines)

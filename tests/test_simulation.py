@@ -245,3 +245,41 @@ def test_failure_keeps_what_was_recorded(tmp_path, monkeypatch):
     with h5py.File(path, "r") as fh:
         n = fh["time"].shape[0]
     assert 0 < n < round(0.1 * a["fs"])
+
+
+def test_fixed_sensor_and_measurement_noise(tmp_path):
+    """A [[sensors]] entry is recorded in m/s^2; noise goes to the recorded signals only
+    (the dynamics, hence the noise-free part, are the same), at the stated SNR and
+    reproducibly from the seed."""
+    base = short(scn.load(DEFAULT), duration=0.2)
+    sensors = [{"name": "top", "angle": 1.5707963, "width": 3.14159}]
+    clean = base.with_overrides(sensors=sensors)
+    noisy = base.with_overrides(sensors=sensors, simulation={"noise_snr_db": 0.0, "seed": 5})
+    again = base.with_overrides(sensors=sensors, simulation={"noise_snr_db": 0.0, "seed": 5})
+    paths = {}
+    for tag, sc in (("clean", clean), ("noisy", noisy), ("again", again)):
+        paths[tag] = simulate(sc, tmp_path / f"{tag}.h5", progress=False)
+    with h5py.File(paths["clean"], "r") as a, h5py.File(paths["noisy"], "r") as b, \
+            h5py.File(paths["again"], "r") as c:
+        assert a["signals/sensor_top"].attrs["unit"] == "m/s^2"
+        for name in ("sensor_top", "carrier_speed"):
+            x, y, z = a["signals"][name][...], b["signals"][name][...], c["signals"][name][...]
+            np.testing.assert_array_equal(y, z)                   # the seed reproduces it
+            noise = y - x
+            # 0 dB: noise variance = signal variance; 4000 samples give it to ~5 %
+            assert np.var(noise) == pytest.approx(np.var(x), rel=0.1)
+            assert abs(np.corrcoef(noise, x)[0, 1]) < 0.1           # white, independent
+        assert b.attrs["noise_snr_db"] == 0.0 and b.attrs["seed"] == 5
+
+
+@pytest.mark.parametrize("sensor, match", [
+    ({"angle": 1.0}, "sensors\\[0\\].name = None"),
+    ({"name": "a b", "angle": 1.0}, "must be an identifier"),
+    ({"name": "s", "angle": 1.0, "width": 7.0}, "width = 7.0: must be in"),
+    ({"name": "s", "angle": 1.0, "mass": 0.0}, "mass = 0.0: must be > 0"),
+    ({"name": "s", "angle": 1.0, "gain": 2.0}, "unknown key"),
+])
+def test_bad_sensors_are_refused_by_name(sensor, match):
+    data = {"base": "default", "scenario": {"name": "bad"}, "sensors": [sensor]}
+    with pytest.raises(scn.ScenarioError, match=match):
+        scn.from_dict(data)
