@@ -29,14 +29,26 @@ slip tolerance of most high harmonics).  The rule:
    above the local median;
 2. every standing peak (the same bin +/- 1) claimed by several families goes to the
    family with the most standing lines that no other family claims (then the most
-   standing lines, then the nearest expected position): a family that only sits on other
-   families' lines has no support of its own; reference families (shaft harmonics, gear
-   mesh: ``FaultSpec(reference=True)``) compete for lines but are never reported;
-3. a fault family is **present** when at least two of its central harmonics stand and
-   are its own after step 2, and, if it requires sidebands (``required=True``: the
-   load-zone modulation of a rotating race, the cage modulation of a ball), at least one
-   of those harmonics has a standing sideband of its first modulation;
-4. with a healthy reference spectrum, a line stands only if it is also
+   standing lines, then a fault family before a reference family, then the nearest
+   expected position): a family that only sits on other families' lines has no support
+   of its own; reference families (shaft harmonics, gear mesh:
+   ``FaultSpec(reference=True)``) compete for lines but are never reported, and take a
+   line from a fault family only with more support of their own;
+3. a fault family is **present** when its own lines after step 2 show its pattern: at
+   least two of its central harmonics, or its fundamental with both of its first
+   sidebands (``f`` and ``f +/- s``: three lines at the family's own spacing, as unlikely
+   to line up by chance as two harmonics; a pair of sidebands may stand
+   :data:`PAIR_DB` = 3 dB lower, since two given Rayleigh bins both above ``r / sqrt 2``
+   are as unlikely as one above ``r``; the fundamental, because the lines of other
+   families' higher harmonics crowd the upper orders: on CWRU 130 the fourth BPFI
+   harmonic and its shaft sidebands are 6 BPFO and its sidebands), and, if it requires
+   sidebands
+   (``required=True``: the load-zone modulation of a rotating race, the cage modulation
+   of a ball), at least one standing harmonic with a standing first sideband or a pair;
+4. parsimony: a family whose lines another family also makes when present
+   (``masked_by``: a planet tooth's ``k f_o^c`` are also the outer race's turning through
+   the load zone, ``l f_o^c``) is not present beside it;
+5. with a healthy reference spectrum, a line stands only if it is also
    :data:`REFERENCE_DB` above the reference there; a family whose lines the healthy
    machine shares (``needs_reference=True``) is never present without one.
 
@@ -64,6 +76,11 @@ MEDIAN_BINS = 50
 """The local median of a line is taken over +/- this many bins (the line's own +/- 1.5
 bins excluded)."""
 
+PAIR_DB = 10 * np.log10(2.0)
+"""Both first sidebands of a harmonic confirm it when each stands ``line_db - PAIR_DB``
+(3.01 dB) over the local median: for Rayleigh noise ``P(A > r m) = 2^(-r^2)`` (``m`` the
+median), so two given bins both above ``r / sqrt 2`` are as unlikely as one above ``r``."""
+
 REFERENCE_DB = 6.0
 """With a healthy reference, a line must also stand this far above it, dB."""
 
@@ -82,8 +99,9 @@ class FaultSpec:
     harmonics : int
     extra : tuple of (frequency, sidebands, alone)
         Further modulations, each with its sidebands; ``alone=True`` also puts lines at
-        the modulation's own harmonics ``l s`` (e.g. the cage rate of a ball set that is
-        not perfectly uniform).
+        the modulation's own harmonics ``l s``, ``l = 1..sidebands`` (e.g. the cage rate
+        of a ball set that is not perfectly uniform), an integer ``alone`` at ``l =
+        1..alone``.
     required : bool
         The first modulation's sidebands are needed to confirm the fault (``present``).
     reference : bool
@@ -96,6 +114,10 @@ class FaultSpec:
         Its lines may sit a few percent off their kinematic value (rolling elements slip);
         False for gears, shafts and other positive drives, whose lines are searched within
         +/- 1 bin only.
+    masked_by : tuple of str
+        Families whose presence explains this family's lines: it is not present beside
+        any of them (its lines there are theirs too, e.g. a planet tooth's ``k f_o^c``
+        beside an outer-race fault's ``l f_o^c``).
     half_orders : bool
         Also its half-order lines ``(k + 1/2) f``: a bearing with clearance can answer a
         fault's impacts with period doubling (Mevel & Guyader 1993; the simulator shows
@@ -115,6 +137,7 @@ class FaultSpec:
     needs_reference: bool = False
     slip: bool = True
     half_orders: bool = False
+    masked_by: tuple = ()
 
     def modulations(self):
         """``[(frequency, sidebands, alone)]``: the first modulation, then ``extra``."""
@@ -136,11 +159,17 @@ class FaultSpec:
         out = [(k, 0, 0, k * beta * self.frequency) for k in range(1, self.harmonics + 1)]
         if self.half_orders:   # modulation index -1: the half-order lines (k + 1/2) f
             out += [(k, -1, 0, (k + 0.5) * beta * self.frequency) for k in range(self.harmonics)]
+        seen = {round(c, 9) for *_, c in out}
         for m, (s, n, alone) in enumerate(self.modulations(), start=1):
-            for k in range(0 if alone else 1, self.harmonics + 1):
-                for l in range(-n, n + 1):
+            n_alone = n if alone is True else int(alone or 0)
+            for k in range(0 if n_alone else 1, self.harmonics + 1):
+                reach = n_alone if k == 0 else n
+                for l in range(-reach, reach + 1):
                     c = k * beta * self.frequency + l * s
-                    if l != 0 and c > 0 and (k > 0 or l > 0):
+                    # a line two modulations both put there is one line (listed once,
+                    # under the first): a family's lines are counted, not its formulas
+                    if l != 0 and c > 0 and (k > 0 or l > 0) and round(c, 9) not in seen:
+                        seen.add(round(c, 9))
                         out.append((k, m, l, c))
         return out
 
@@ -304,6 +333,13 @@ def assess_faults(f, amplitude, faults, *, tolerance: float = 0.02,
             return b.peak >= gain * float(np.max(a_ref[max(j - 1, 0):j + 2]))
 
         standing = {n: [b for b in v if above(b)] for n, v in standing.items()}
+    else:
+        def above(b):
+            return True
+    # lines of a pair: two lines at known positions, each PAIR_DB below line_db, are as
+    # unlikely from Rayleigh noise as one line at line_db (module docstring)
+    paired = {n: [b for b in metrics[n] if line_db - PAIR_DB <= b.ratio_db < line_db
+                  and b.mod == 1 and abs(b.l) == 1 and above(b)] for n in names}
     count = {n: len(v) for n, v in standing.items()}
     claims: dict = {}
     for n in names:
@@ -319,10 +355,14 @@ def assess_faults(f, amplitude, faults, *, tolerance: float = 0.02,
         for b in standing[n]:
             if {m for m, _ in claimants(int(round(b.peak_hz / df)))} == {n}:
                 unique[n] += 1
+    is_reference = {fs_.name: fs_.reference for fs_ in faults}
     owner = {}
+    bin_owner = {}
     for i in sorted(claims):
         best = max(claimants(i), key=lambda nb: (unique[nb[0]], count[nb[0]],
+                                                 not is_reference[nb[0]],
                                                  -abs(nb[1].peak_hz - nb[1].centre_hz)))
+        bin_owner[i] = best[0]
         for n, b in claims[i]:
             owner[(n, id(b))] = best[0]
     out = []
@@ -333,26 +373,50 @@ def assess_faults(f, amplitude, faults, *, tolerance: float = 0.02,
         own = [b for b in standing[n] if owner[(n, id(b))] == n]
         lost = [b for b in standing[n] if owner[(n, id(b))] != n]
         harm = [b for b in own if b.mod == 0]
+        ks = {b.k for b in harm}
+        # first sidebands (first modulation, l = +/-1) of the family's own standing harmonics
+        side = [b for b in own if b.mod == 1 and abs(b.l) == 1 and b.k in ks]
+        # and those of a pair (both first sidebands of one harmonic, PAIR_DB lower), on
+        # peaks no other family owns
+        weak = [b for b in paired[n] if b.k in ks and all(
+            bin_owner.get(j, n) == n for j in range(int(round(b.peak_hz / df)) - 1,
+                                                    int(round(b.peak_hz / df)) + 2))]
+
+        pair_ks = [k for k in sorted(ks)
+                   if {b.l for b in side + weak if b.k == k} == {-1, 1}]
+        used = [b for b in weak if b.k in pair_ks]
+        own = own + used
+        # the fundamental with both first sidebands: three lines at the family's own
+        # spacing where other families' high harmonics are sparse
+        pairs = 1 in pair_ks
         present, reason = False, ""
         if fs_.reference:
             reason = "reference family (not a fault)"
         elif fs_.needs_reference and reference is None:
             reason = ("its lines are also the healthy machine's; give a healthy reference to "
                       "tell them apart")
-        elif len(harm) < 2:
+        elif len(harm) < 2 and not pairs:
             reason = (f"{len(harm)} of its harmonics stand {line_db:g} dB above the local "
-                      "median and are its own (2 needed)")
-        elif fs_.required and fs_.modulations():
-            ks = {b.k for b in harm}
-            side = [b for b in own if b.mod == 1 and abs(b.l) == 1 and b.k in ks]
-            present = bool(side)
-            reason = (f"{len(harm)} harmonics with {len(side)} first sidebands standing" if side
-                      else f"{len(harm)} harmonics stand but none has its required sideband")
+                      "median and are its own (2 needed, or the first with both first sidebands)")
+        elif fs_.required and fs_.modulations() and not side and not pair_ks:
+            reason = f"{len(harm)} harmonics stand but none has its required sideband"
         else:
             present = True
-            reason = f"{len(harm)} harmonics standing"
+            reason = (f"{len(harm)} harmonics with {len(side)} first sidebands standing"
+                      + (f" and {len(used)} in pairs" if used else "")
+                      if side or used else f"{len(harm)} harmonics standing")
         out.append(FaultAssessment(n, score, first.peak_hz, score >= threshold_db, present,
                                    reason, own, lost, bands, fs_.reference))
+    # parsimony: a family whose lines a present family also makes (``masked_by``) is
+    # not confirmed beside it
+    masked = {fs_.name: fs_.masked_by for fs_ in faults}
+    present_now = {a.fault for a in out if a.present}
+    for a in out:
+        by = [m for m in masked[a.fault] if m in present_now]
+        if a.present and by:
+            a.present = False
+            a.reason = (f"its lines are also those of {by[0]}, which is present: it cannot be "
+                        "told beside it")
     faults_only = [a for a in out if not a.reference]
     faults_only.sort(key=lambda r: r.score, reverse=True)
     return faults_only

@@ -507,16 +507,26 @@ def planetary_specs(freqs: PlanetaryFrequencies | dict, n_planets: int, *, frame
         # gears are positive drives: their lines do not slip
         FaultSpec("sun_tooth", n_planets * fr["f_s_c"], fr["f_s_c"], K, 1, extra=fixed,
                   slip=False),
-        FaultSpec("planet_tooth", fr["f_o_c"], 0.0, 2 * K, 0, extra=fixed, slip=False),
-        FaultSpec("ring_tooth", n_planets * fr["f_c"], fr["f_c"], K, 1, extra=fixed, slip=False),
+        # the outer race turns with the planet: an outer-race defect passing the load zone
+        # makes the same k f_o^c, so a planet tooth cannot be confirmed beside it
+        FaultSpec("planet_tooth", fr["f_o_c"], 0.0, 2 * K, 0, extra=fixed, slip=False,
+                  masked_by=("outer",)),
+        # fixed frame: the ring tooth's lines k N f_c are the planet pass of the healthy
+        # machine and also lines of any fault on one planet (its window turns at f_c):
+        # only a rise of k N f_c over a healthy reference, without the carrier harmonics
+        # between them rising too (those are carrier_rotation's own), tells a ring tooth;
+        # its +/- f_c sidebands would be those in-between harmonics, so it has none there
+        FaultSpec("ring_tooth", n_planets * fr["f_c"], fr["f_c"], K,
+                  0 if frame == "fixed" else 1, slip=False, needs_reference=frame == "fixed"),
         FaultSpec("mesh", fr["f_mesh"], fr["bpfi_c"], 2, 2, extra=fixed, reference=True,
                   slip=False),
     ]
     if frame == "fixed":
         # a fault on one planet passes the sensor once per carrier revolution: the
-        # transfer-path window modulates at the first harmonics of f_c (up to 2 N, the
-        # planet pass N f_c among them), which are the carrier's, not a fault's
-        specs.append(FaultSpec("carrier_rotation", fr["f_c"], 0.0, 2 * n_planets, 0,
+        # transfer-path window modulates at the harmonics of f_c (the planet pass N f_c
+        # among them), which are the carrier's, not a fault's; as far as the ring tooth's
+        # lines and sidebands reach, (K + 1) N f_c
+        specs.append(FaultSpec("carrier_rotation", fr["f_c"], 0.0, (K + 1) * n_planets, 0,
                                reference=True, slip=False))
     return specs
 

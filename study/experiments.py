@@ -12,6 +12,14 @@
     and compared on the study's own measures: the level of every single fault's
     fault-specific lines, the line accounting and the two rankings.
 
+``python -m epicycle.study.experiments diagnosis [-o DIR] [--speed W --load T]``
+    The loop closed with the simulator (docs/results.md): every case of
+    :func:`epicycle.study.scenarios.describe_loop` (healthy twice, single and combined
+    spalls, single waviness of every order) simulated at an operating point other than
+    the default, recorded as the carrier IAS and by a fixed sensor with white noise at
+    0 dB SNR, and diagnosed by ``epicycle diagnose --gearbox`` against the healthy
+    record: what is marked present, per case and channel.
+
 Each writes ``DIR/<name>.md`` (a Markdown table) and ``DIR/<name>.json``.
 """
 
@@ -29,7 +37,7 @@ from epicycle.dsp.envelope import amplitude_spectrum
 
 from . import analysis as an
 from .runner import run_study
-from .scenarios import build_scenarios, describe
+from .scenarios import LOOP_OPERATING, build_loop, build_scenarios, describe
 
 
 def _at(f, a, hz):
@@ -157,6 +165,72 @@ def omega(out: Path, workers: int = 2) -> dict:
     return data
 
 
+LOOP_CHANNELS = (("carrier_speed", "carrier"), ("sensor_top", "fixed"))
+"""The loop's two measurements: the carrier IAS (carrier frame) and the fixed sensor."""
+
+
+def diagnosis(out: Path, workers: int = 2, operating: dict | None = None,
+              record: dict | None = None) -> dict:
+    """The diagnosis loop (module docstring): ``{case: {channel: outcome}}``."""
+    from epicycle.dsp.cli import diagnose
+    op = {**LOOP_OPERATING, **(operating or {})}
+    scen = build_loop(operating=op, record=record)
+    res_dir = out / "diagnosis"
+    t0 = time.perf_counter()
+    run_study(scen, res_dir, workers=workers, progress=True)
+    t_sim = time.perf_counter() - t0
+    gearbox = res_dir / "gearbox.toml"
+    gearbox.write_text(next(sc for d, sc in scen if d["id"] == "healthy").to_toml())
+    rows = {}
+    for d, _sc in scen:
+        if d["id"] == "healthy":
+            continue
+        rows[d["id"]] = {"truth": d["truth"], "group": d["group"]}
+        for channel, frame in LOOP_CHANNELS:
+            r = diagnose(res_dir / f"{d['id']}.h5", channel=channel, gearbox=gearbox,
+                         frame=frame, reference=res_dir / "healthy.h5")
+            rows[d["id"]][channel] = {
+                "present": r["present"], "first": r["ranking"][0]["fault"],
+                "correct": set(r["present"]) == set(d["truth"]),
+                "missed": {x["fault"]: x["reason"] for x in r["ranking"]
+                           if x["fault"] in d["truth"] and not x["present"]}}
+    rec = scen[0][1].data["simulation"]
+    md = ["# The diagnosis loop", "",
+          "`python -m epicycle.study.experiments diagnosis`: each case simulated at "
+          f"{op['outer_race_speed']:g} rad/s (outer race against the carrier) and "
+          f"{op['load_torque']:g} N m, {rec['duration']:g} s at {rec['fs']:g} Hz, white noise "
+          f"at {rec['noise_snr_db']:g} dB SNR, diagnosed with `epicycle diagnose --gearbox` "
+          "against the healthy record (`healthy-b` is a second healthy record, another noise "
+          f"seed). Simulation {t_sim:.0f} s (0 when the results were already there).", "",
+          "| case | truth | carrier IAS: present | first | fixed sensor: present | first |",
+          "|---|---|---|---|---|---|"]
+
+    def cell(o):
+        txt = ", ".join(o["present"]) or "nothing"
+        return txt if o["correct"] else f"**{txt}**"
+
+    for sid, r in rows.items():
+        md.append(f"| {sid} | {', '.join(r['truth']) or 'none'} | {cell(r['carrier_speed'])} | "
+                  f"{r['carrier_speed']['first']} | {cell(r['sensor_top'])} | "
+                  f"{r['sensor_top']['first']} |")
+    spalls = [r for r in rows.values() if r["group"] != "distributed"]
+    for channel, _ in LOOP_CHANNELS:
+        ok = sum(r[channel]["correct"] for r in spalls)
+        md.append("")
+        md.append(f"{channel}: {ok} of {len(spalls)} healthy and spall cases exactly right "
+                  "(bold: not exactly the truth).")
+    md.append("")
+    md.append("Missed faults and why:")
+    md.append("")
+    for sid, r in rows.items():
+        for channel, _ in LOOP_CHANNELS:
+            for fault, why in r[channel]["missed"].items():
+                md.append(f"- {sid}, {channel}: {fault}: {why}")
+    md.append("")
+    _write(out, "diagnosis", md, rows)
+    return rows
+
+
 def _write(out, name, md, data):
     out.mkdir(parents=True, exist_ok=True)
     (out / f"{name}.md").write_text("\n".join(md) + "\n")
@@ -168,14 +242,26 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m epicycle.study.experiments",
                                  description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("experiment", choices=["regulation", "omega"])
+    ap.add_argument("experiment", choices=["regulation", "omega", "diagnosis"])
     ap.add_argument("-o", "--output", default="experiments", help="output folder")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--speed", type=float, default=LOOP_OPERATING["outer_race_speed"],
+                    help="diagnosis: outer-race speed against the carrier, rad/s")
+    ap.add_argument("--load", type=float, default=LOOP_OPERATING["load_torque"],
+                    help="diagnosis: load torque, N m")
     args = ap.parse_args(argv)
     if args.workers < 1:
         print(f"experiments: error: --workers {args.workers} must be >= 1", file=sys.stderr)
         return 2
     out = Path(args.output)
+    if args.experiment == "diagnosis":
+        try:
+            diagnosis(out, workers=args.workers,
+                      operating={"outer_race_speed": args.speed, "load_torque": args.load})
+        except ValueError as exc:   # a scenario error names the parameter and the rule
+            print(f"experiments: error: {exc}", file=sys.stderr)
+            return 2
+        return 0
     {"regulation": regulation, "omega": omega}[args.experiment](out, workers=args.workers)
     return 0
 

@@ -120,3 +120,69 @@ def build_scenarios(full: bool = False, *, duration: float | None = None,
             data["simulation"] = sim
         out.append((d, scn.from_dict(data, f"study:{d['id']}")))
     return out
+
+
+# --- the diagnosis loop: simulated measurements for ``epicycle diagnose --gearbox`` -----
+
+LOOP_OPERATING = {"outer_race_speed": 50.0, "load_torque": 80.0}
+"""The loop's operating point, other than the default's (70 rad/s, 120 N m): outer race
+at 50 rad/s relative to the carrier, 80 N m of load (docs/results.md)."""
+
+LOOP_SENSOR = {"name": "top", "angle": 1.5707963267948966, "width": 3.141592653589793}
+"""The loop's fixed sensor: on the ring at 90 degrees, a Hann transfer-path window of pi
+(McFadden & Smith 1985), recorded as ``/signals/sensor_top``."""
+
+LOOP_RECORD = {"duration": 16.0, "fs": 20000.0, "noise_snr_db": 0.0}
+"""16 s at 20 kHz (the sensor keeps the bearings' 6 kHz sprung-mass path) with white
+noise at 0 dB SNR.  At 8 s the weaker spall of inner + outer is missed on the fixed
+sensor (its load-zone sidebands stand 9-10 dB over the floor, 12 needed); 16 s doubles
+the lines' height over the noise floor per bin (+3 dB, docs/results.md)."""
+
+
+def describe_loop() -> list[dict]:
+    """The loop's cases: two healthy records (``healthy``, the reference, and
+    ``healthy-b``, another noise seed), the three single spalls, the four combined
+    spalls, and the single distributed faults (waviness, orders :data:`ORDERS`)."""
+    out = [{"id": "healthy", "group": "healthy", "faults": [], "truth": []},
+           {"id": "healthy-b", "group": "healthy", "faults": [], "truth": []}]
+    for locs in _subsets():
+        group = "localized" if len(locs) == 1 else "combined localized"
+        tag = f"loc-{locs[0]}" if len(locs) == 1 else f"lcomb-{_tag(locs)}"
+        out.append({"id": tag, "group": group, "faults": [_spall(x) for x in locs],
+                    "truth": list(locs)})
+    for loc in LOCATIONS:
+        for order in ORDERS:
+            out.append({"id": f"dist-{loc}-o{order}", "group": "distributed",
+                        "faults": [_waviness(loc, order=order, **WAVINESS_SINGLE)],
+                        "truth": [loc], "order": order})
+    return out
+
+
+def build_loop(ids=None, *, operating: dict | None = None, record: dict | None = None,
+               seed: int = 11) -> list[tuple[dict, scn.Scenario]]:
+    """``[(description, Scenario)]`` of the loop's cases (all, or those in ``ids``).
+
+    Every case records the carrier IAS and :data:`LOOP_SENSOR` at :data:`LOOP_RECORD`
+    and the operating point ``operating`` (default :data:`LOOP_OPERATING`); each case's
+    noise seed is ``seed`` plus a hash of its id (independent of which cases are built).
+    """
+    import zlib
+    descs = describe_loop()
+    known = [d["id"] for d in descs]
+    if ids is not None:
+        bad = [i for i in ids if i not in known]
+        if bad:
+            raise ValueError(f"loop cases {bad} are not among {known}")
+        descs = [d for d in descs if d["id"] in ids]
+    rec = {**LOOP_RECORD, **(record or {})}
+    out = []
+    for d in descs:
+        data = {"base": "default", "scenario": {"name": d["id"].replace("-", "_"),
+                                                "description": f"diagnosis loop: {d['group']}"},
+                "model": {"variant": "all-faults", "housing": False},
+                "operating": dict(operating or LOOP_OPERATING),
+                "simulation": {"run_in": 0.3, **rec,
+                               "seed": (seed + zlib.crc32(d["id"].encode())) % 2 ** 32},
+                "sensors": [dict(LOOP_SENSOR)], "faults": d["faults"]}
+        out.append((d, scn.from_dict(data, f"loop:{d['id']}")))
+    return out

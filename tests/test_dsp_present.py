@@ -1,0 +1,135 @@
+"""The "present" rule of epicycle.dsp.bands.assess_faults on synthetic line spectra:
+a Rayleigh noise floor (the magnitude of a noise spectrum) with lines planted at chosen
+heights over it, so that every step of the rule (standing lines, attribution of shared
+lines, the two patterns, required sidebands, parsimony, the reference rule) is checked
+against a spectrum whose truth is known."""
+
+import numpy as np
+import pytest
+
+from epicycle.dsp import FaultSpec, assess_faults
+from epicycle.lines import planetary_specs
+
+DF = 0.125
+F = np.arange(0, 4000) * DF          # 0..500 Hz
+
+
+def spectrum(lines, seed=1, floor=1.0):
+    """Rayleigh floor of median ``floor``; ``lines = {Hz: dB over the median}``."""
+    rng = np.random.default_rng(seed)
+    a = rng.rayleigh(floor / np.sqrt(2 * np.log(2)), F.size)
+    for hz, db in lines.items():
+        a[int(round(hz / DF))] = floor * 10 ** (db / 20)
+    return a
+
+
+def present(a, specs, **kw):
+    res = assess_faults(F, a, specs, tolerance=0.0, line_db=12.0, **kw)
+    return {r.fault for r in res if r.present}, {r.fault: r for r in res}
+
+
+A = FaultSpec("a", 23.0, 3.0, 4, 1, required=True, slip=False)
+B = FaultSpec("b", 37.0, 0.0, 4, 0, slip=False)
+
+
+def test_noise_alone_has_nothing_present():
+    for seed in range(5):
+        got, _ = present(spectrum({}, seed), [A, B])
+        assert got == set()
+
+
+def test_two_harmonics_with_a_sideband_are_present_one_harmonic_is_not():
+    got, _ = present(spectrum({23: 25, 46: 25, 26: 18, 37: 25}), [A, B])
+    assert got == {"a"}          # b has one harmonic only
+    got, res = present(spectrum({23: 25, 46: 25}), [A, B])
+    assert got == set() and "sideband" in res["a"].reason      # a requires its sideband
+
+
+def test_the_fundamental_with_both_sidebands_is_present_with_one_it_is_not():
+    got, _ = present(spectrum({23: 20, 20: 15, 26: 15}), [A, B])
+    assert got == {"a"}
+    got, _ = present(spectrum({23: 20, 26: 15}), [A, B])
+    assert got == set()
+    # the pattern is the fundamental's only: a higher harmonic with both sidebands is not
+    got, _ = present(spectrum({69: 20, 66: 15, 72: 15}), [A, B])
+    assert got == set()
+
+
+def test_a_shared_line_goes_to_the_family_with_its_own_support():
+    # c's second harmonic (74) is also d's first harmonic; d has nothing else of its own
+    c = FaultSpec("c", 37.0, 0.0, 4, 0, slip=False)
+    d = FaultSpec("d", 74.0, 0.0, 4, 0, slip=False)
+    got, res = present(spectrum({37: 25, 74: 25, 111: 25}), [c, d])
+    assert got == {"c"}
+    assert [b.peak_hz for b in res["d"].lost] == [74.0]
+
+
+def test_a_reference_family_takes_lines_but_is_never_reported():
+    shaft = FaultSpec("shaft", 37.0, 0.0, 6, 0, reference=True, slip=False)
+    # b's four harmonics are shaft harmonics, and the shaft has two more of its own
+    got, res = present(spectrum({37: 25, 74: 25, 111: 25, 148: 25, 185: 25, 222: 25}),
+                       [B, shaft])
+    assert "shaft" not in res and got == set()
+    got, _ = present(spectrum({37: 25, 74: 25}), [B, FaultSpec("shaft", 37.0, 0.0, 2, 0,
+                                                                reference=True, slip=False)])
+    assert got == {"b"}                           # a tie goes to the fault family
+
+
+def test_parsimony_masked_by():
+    outer = FaultSpec("outer", 23.0, 5.0, 4, 1, extra=((5.0, 3, True),), required=True,
+                      slip=False)
+    tooth = FaultSpec("tooth", 5.0, 0.0, 8, 0, slip=False, masked_by=("outer",))
+    lines = {23: 25, 46: 25, 18: 18, 28: 18, 5: 20, 10: 20, 15: 20, 35: 20, 40: 20}
+    got, res = present(spectrum(lines), [outer, tooth])
+    assert got == {"outer"} and "outer" in res["tooth"].reason
+    got, _ = present(spectrum({5: 20, 10: 20, 15: 20, 35: 20, 40: 20}), [outer, tooth])
+    assert got == {"tooth"}
+
+
+def test_the_reference_rule_and_needs_reference():
+    inner = FaultSpec("inner", 37.0, 0.0, 4, 0, slip=False, needs_reference=True)
+    a = spectrum({37: 25, 74: 25})
+    got, res = present(a, [inner])
+    assert got == set() and "reference" in res["inner"].reason
+    ref = spectrum({37: 25, 74: 25}, seed=2)
+    got, _ = present(a, [inner], reference=(F, ref))      # the healthy machine's lines
+    assert got == set()
+    got, _ = present(spectrum({37: 40, 74: 40}), [inner], reference=(F, ref))
+    assert got == {"inner"}
+
+
+def test_a_line_two_modulations_put_at_one_place_is_listed_once():
+    s = FaultSpec("o", 24.0, 8.0, 4, 2, extra=((8.0, 3, True), (3.0, 1, False)))
+    centres = [round(c, 9) for *_, c in s.all_lines()]
+    assert len(centres) == len(set(centres))
+    assert (1, 1, -1, 16.0) in s.all_lines()        # kept under the first modulation
+
+
+FREQS = {"f_c": 3.0, "f_o_c": 7.96, "f_cg_c": 4.92, "bpfi_c": 39.37, "bpfo_c": 24.29,
+         "bsf2_c": 31.7, "f_s_c": 12.5, "f_mesh": 262.6}
+
+
+def test_ring_tooth_in_the_fixed_frame_needs_its_lines_alone():
+    specs = planetary_specs(FREQS, 3, frame="fixed")
+    ref = spectrum({}, seed=3)
+    # one planet's fault passing the sensor: every carrier harmonic m f_c rises
+    comb = {3.0 * m: 20 for m in range(1, 16)}
+    got, _ = present(spectrum(comb), specs, reference=(F, ref))
+    assert "ring_tooth" not in got
+    # a ring tooth: k N f_c rise, the harmonics between them do not
+    got, _ = present(spectrum({9.0: 20, 18.0: 20, 27.0: 20}), specs, reference=(F, ref))
+    assert "ring_tooth" in got
+    # without a reference the planet pass of a healthy gearbox is not a ring tooth
+    got, res = present(spectrum({9.0: 20, 18.0: 20, 27.0: 20}), specs)
+    assert "ring_tooth" not in got and "reference" in res["ring_tooth"].reason
+
+
+def test_planet_tooth_is_masked_by_the_outer_race():
+    specs = {s.name: s for s in planetary_specs(FREQS, 3)}
+    assert specs["planet_tooth"].masked_by == ("outer",)
+
+
+@pytest.mark.parametrize("bad", [0.0, -3.0, float("nan")])
+def test_bad_line_threshold_is_refused(bad):
+    with pytest.raises(ValueError, match="line_db"):
+        assess_faults(F, spectrum({}), [A], line_db=bad)
