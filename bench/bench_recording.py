@@ -32,7 +32,8 @@ def main():
             for name, ov in modes.items():
                 path = Path(tmp) / f"{ov}.h5"
                 t0 = time.perf_counter()
-                simulate(sc.with_overrides(simulation={"oversample": ov}), path, progress=False)
+                simulate(sc.with_overrides(simulation={"oversample": ov}), path, progress=False,
+                         force=True)
                 times[name].append(time.perf_counter() - t0)
                 with h5py.File(path, "r") as fh:
                     rec = json.loads(fh.attrs["recording"])

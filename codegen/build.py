@@ -190,8 +190,12 @@ def _parse_fault(text: str):
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python codegen/build.py", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    class Parser(argparse.ArgumentParser):   # usage errors on one line
+        def error(self, message):
+            self.exit(2, f"{self.prog}: error: {' '.join(message.split())} (see --help)\n")
+
+    ap = Parser(prog="python codegen/build.py", description=__doc__,
+                formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--planets", type=int)
     ap.add_argument("--balls", type=int)
     ap.add_argument("--support", choices=["ball", "linear"])
@@ -208,8 +212,14 @@ def main(argv=None) -> int:
     if not args.docs_only:
         if custom:
             kw = {k: v for k, v in (("planets", args.planets), ("balls", args.balls),
-                                    ("support", args.support), ("omega", args.omega)) if v}
+                                    ("support", args.support), ("omega", args.omega))
+                  if v is not None}
             variants = {"custom": ModelOptions(faults=tuple(args.fault), **kw)}
+            try:
+                variants["custom"].check()
+            except ValueError as exc:   # before any derivation: one line, status 2
+                print(f"python codegen/build.py: error: {exc}", file=sys.stderr)
+                return 2
         else:
             variants = STANDARD_VARIANTS
         for name, opts in variants.items():

@@ -111,6 +111,48 @@ def _planetary_kinematics(path, meas, *, gearbox, teeth, bearing, geometry, plan
     return freqs.as_dict(), n_planets, desc
 
 
+def _check_args(*, path, fs, rpm, geometry, tolerance, threshold_db, line_db, planets, frame,
+                band, figures, reference, input_rpm, carrier_rpm):
+    """Every argument of :func:`diagnose` against its rule, before any file is read."""
+    def number(name, v, low, high, rule):
+        if v is None:
+            return
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (low < v <= high):
+            raise ValueError(f"--{name} {v!r} {rule}")
+
+    number("fs", fs, 0, 1e9, "must be a sampling rate in (0, 1e9] Hz")
+    number("rpm", rpm, 0, 1e6, "must be a shaft speed in (0, 1e6] rpm")
+    number("input-rpm", input_rpm, 0, 1e6, "must be a speed in (0, 1e6] rpm")
+    number("carrier-rpm", carrier_rpm, 0, 1e6, "must be a speed in (0, 1e6] rpm")
+    number("tolerance", tolerance, 0, 0.2, "must be a relative slip tolerance in (0, 0.2]")
+    number("threshold-db", threshold_db, -1e-300, 100, "must be a score threshold in [0, 100] dB")
+    number("line-db", line_db, 0, 100, "must be a line threshold in (0, 100] dB")
+    if planets is not None and (isinstance(planets, bool) or not isinstance(planets, int)
+                                or not 1 <= planets <= 64):
+        raise ValueError(f"--planets {planets!r} must be an integer in 1..64")
+    if frame not in ("carrier", "fixed"):
+        raise ValueError(f"--frame {frame!r} must be 'carrier' or 'fixed'")
+    if band not in ("default", "emd", "kurtogram", None):
+        raise ValueError(f"--band {band!r} must be 'emd', 'kurtogram' or 'none'")
+    if geometry is not None:
+        try:
+            d_ball, d_pitch, n_balls = (float(x) for x in geometry)
+        except (TypeError, ValueError):
+            raise ValueError(f"--geometry {' '.join(map(str, geometry))}: give three numbers, "
+                             "D_BALL D_PITCH N_BALLS (e.g. 7.94 39.04 9)") from None
+        if not (0 < d_ball < d_pitch < 1e6) or not (n_balls.is_integer() and 3 <= n_balls <= 100):
+            raise ValueError(f"--geometry {' '.join(map(str, geometry))}: needs 0 < D_BALL < "
+                             "D_PITCH (one length unit) and a whole number of balls in 3..100")
+        geometry = (d_ball, d_pitch, int(n_balls))
+    from epicycle.files import check_input_file, check_output_folder
+    check_input_file(path, what="signal file")
+    if reference is not None:
+        check_input_file(reference, what="--reference")
+    if figures:
+        check_output_folder(figures, flag="--figures")
+    return geometry
+
+
 def _catalogue(bearing):
     if bearing not in BEARINGS:
         raise ValueError(f"--bearing {bearing!r} unknown; known: {sorted(BEARINGS)} (or give "
@@ -147,10 +189,10 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing="6205", geometry=
     :func:`default_steps`; ``line_db`` to :data:`LINE_DB`, or :data:`REFERENCE_LINE_DB`
     with a ``reference``.  Returns a dict (the ``--json`` output).
     """
-    if frame not in ("carrier", "fixed"):
-        raise ValueError(f"--frame {frame!r} must be 'carrier' or 'fixed'")
-    if band not in ("default", "emd", "kurtogram", None):
-        raise ValueError(f"--band {band!r} must be 'emd', 'kurtogram' or 'none'")
+    geometry = _check_args(path=path, fs=fs, rpm=rpm, geometry=geometry, tolerance=tolerance,
+                           threshold_db=threshold_db, line_db=line_db, planets=planets,
+                           frame=frame, band=band, figures=figures, reference=reference,
+                           input_rpm=input_rpm, carrier_rpm=carrier_rpm)
     if line_db is None:
         line_db = REFERENCE_LINE_DB if reference is not None else LINE_DB
     meas = read_signal(path, channel=channel)
@@ -231,17 +273,9 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing="6205", geometry=
 
 
 def cmd_diagnose(args) -> int:
-    geometry = None
-    if args.geometry:
-        try:
-            d_ball, d_pitch, n = args.geometry
-            geometry = (float(d_ball), float(d_pitch), int(n))
-        except ValueError:
-            raise ValueError(f"--geometry {' '.join(args.geometry)}: give D_BALL D_PITCH (numbers) "
-                             "and N_BALLS (an integer)") from None
     band = {"default": "default", "none": None}.get(args.band, args.band)
     out = diagnose(args.file, channel=args.channel, fs=args.fs, rpm=args.rpm,
-                   bearing=args.bearing, geometry=geometry, band=band, med=args.med,
+                   bearing=args.bearing, geometry=args.geometry, band=band, med=args.med,
                    tolerance=args.tolerance, threshold_db=args.threshold_db,
                    line_db=args.line_db, figures=args.figures, gearbox=args.gearbox,
                    teeth=args.teeth, planets=args.planets, input_rpm=args.input_rpm,

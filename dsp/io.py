@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from epicycle.files import check_input_file, verify_checksums
+
 
 @dataclass
 class Measurement:
@@ -45,15 +47,41 @@ def _pick(names, channel, path):
 
 def read_signal(path, *, channel: str | None = None) -> Measurement:
     """Read one channel of a measured signal file."""
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"file {str(path)!r} does not exist")
+    path = check_input_file(path, what="signal file")
     suffix = path.suffix.lower()
+    if suffix not in (".mat", ".npy", ".csv", ".h5", ".hdf5"):
+        raise ValueError(f"{path}: unsupported file type {suffix!r} (use .mat, .csv, .npy, .h5)")
+    if path.stat().st_size == 0:
+        raise ValueError(f"{path}: the file is empty")
+    try:
+        meas = _read(path, suffix, channel)
+    except ValueError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - a damaged file of any kind: one line, the cause
+        raise ValueError(f"{path}: not a readable {suffix} file ({type(exc).__name__}: "
+                         f"{' '.join(str(exc).split())})") from None
+    sig = meas.signal
+    if sig.ndim != 1 or sig.size < 16:
+        raise ValueError(f"{path}: channel {meas.channel!r} has {sig.size} samples; a signal of "
+                         "at least 16 is needed")
+    bad = ~np.isfinite(sig)
+    if bad.any():
+        raise ValueError(f"{path}: channel {meas.channel!r} has {int(bad.sum())} non-finite "
+                         f"samples (NaN or inf), the first at index {int(np.argmax(bad))}; they "
+                         "are not filled in silently: remove or repair them")
+    return meas
+
+
+def _read(path: Path, suffix: str, channel) -> Measurement:
     fs = rpm = freqs = None
     if suffix == ".mat":
         from scipy.io import loadmat
         data = {k: v for k, v in loadmat(path).items() if not k.startswith("__")}
-        arrays = {k: v for k, v in data.items() if isinstance(v, np.ndarray) and v.size > 16}
+        arrays = {k: v for k, v in data.items() if isinstance(v, np.ndarray)
+                  and v.dtype.kind in "fiu" and v.size > 16}
+        if not arrays:
+            raise ValueError(f"{path}: no numeric signal (an array of more than 16 samples) in "
+                             f"the file; it holds {sorted(data) or 'nothing'}")
         name = _pick(list(arrays), channel, path)
         sig = np.asarray(arrays[name], dtype=float).ravel()
         rpm_keys = [k for k in data if k.endswith("RPM")]
@@ -67,15 +95,21 @@ def read_signal(path, *, channel: str | None = None) -> Measurement:
     elif suffix == ".csv":
         import csv
         with path.open(newline="") as fh:
-            rows = list(csv.reader(fh))
+            rows = [r for r in csv.reader(fh) if r]
+        if not rows:
+            raise ValueError(f"{path}: no rows")
         header = rows[0]
         numeric = all(_is_float(c) for c in header)
         body = rows if numeric else rows[1:]
         cols = [f"col{i}" for i in range(len(header))] if numeric else [h.strip() for h in header]
         name = _pick(cols, channel, path)
         j = cols.index(name)
+        short = [i for i, r in enumerate(body) if len(r) <= j]
+        if short:
+            raise ValueError(f"{path}: row {short[0] + (1 if numeric else 2)} has no column "
+                             f"{name!r} (truncated file?)")
         try:
-            sig = np.array([float(r[j]) for r in body if r])
+            sig = np.array([float(r[j]) for r in body])
         except ValueError as exc:
             raise ValueError(f"{path}: column {name!r} is not numeric ({exc})") from None
     elif suffix in (".h5", ".hdf5"):
@@ -96,13 +130,20 @@ def read_signal(path, *, channel: str | None = None) -> Measurement:
                     freqs = None
             ds = fh[name]
             sig = np.asarray(ds[...], dtype=float)
+            fmt = fh.attrs.get("format", "")
+            fmt = fmt.decode() if isinstance(fmt, bytes) else str(fmt)
+            if fmt.startswith("epicycle-result") and fmt != "epicycle-result-1":
+                if not bool(fh.attrs.get("complete", False)):
+                    raise ValueError(f"{path}: an incomplete epicycle result (a failed run's "
+                                     "partial record); rerun the simulation")
+                problem = verify_checksums(fh, [name])
+                if problem is not None:
+                    raise ValueError(f"{path}: {problem}")
             for holder in (ds, ds.parent, fh):
                 if fs is None and "fs" in holder.attrs:
                     fs = float(holder.attrs["fs"])
                 if rpm is None and "rpm" in holder.attrs:
                     rpm = float(holder.attrs["rpm"])
-    else:
-        raise ValueError(f"{path}: unsupported file type {suffix!r} (use .mat, .csv, .npy, .h5)")
     return Measurement(np.asarray(sig, dtype=float), fs, rpm, name, str(path), freqs)
 
 

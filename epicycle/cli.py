@@ -61,10 +61,27 @@ def cmd_build(args) -> int:
     return main(args.rest)
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """argparse with usage errors on one line (``--help`` still shows the usage)."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {' '.join(message.split())} (see {self.prog} "
+                  "--help)\n")
+
+
 def make_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="epicycle", description="Planetary gearbox and planet "
-                                 "bearing fault simulation and diagnostics.")
-    sub = ap.add_subparsers(dest="command", required=True)
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--debug", action="store_true",
+                        help="show the full traceback of an unexpected error")
+    ap = OneLineParser(prog="epicycle", description="Planetary gearbox and planet "
+                       "bearing fault simulation and diagnostics.", parents=[common])
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
+    _add = sub.add_parser
+
+    def add_parser(*a, **kw):  # every subcommand takes --debug too
+        kw.setdefault("parents", []).append(common)
+        return _add(*a, **kw)
+    sub.add_parser = add_parser
     p = sub.add_parser("model", help="print the DOF table of a model variant")
     p.add_argument("--planets", type=int, default=3)
     p.add_argument("--balls", type=int, default=8)
@@ -100,17 +117,55 @@ def _extensions():
     return out
 
 
+def one_line(exc: BaseException) -> str:
+    """The message of ``exc`` on one line (OS errors with the file they concern)."""
+    if isinstance(exc, OSError) and exc.strerror:
+        where = f": {exc.filename}" if exc.filename else ""
+        text = f"{exc.strerror}{where}"
+    else:
+        text = str(exc) or type(exc).__name__
+    return " ".join(text.split())
+
+
 def main(argv=None) -> int:
+    """Run a subcommand; every failure ends in one line on stderr and a nonzero status.
+
+    Errors of the user's input (``ValueError`` and its subclasses, ``OSError``, failed
+    runs) print the message, status 2; anything unexpected prints its type and message
+    with a hint to rerun with ``--debug`` (which shows the traceback), status 1; Ctrl-C
+    prints one line, status 130 (what was written so far is kept: results are renamed
+    into place only when complete, and the study's manifest after each file).
+    """
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["build"]:   # every argument goes to codegen/build.py unparsed
+        from epicycle.codegen.build import main as build_main
+        return build_main([a for a in argv[1:] if a != "--debug"])
     args = make_parser().parse_args(argv)
+    args.debug = "--debug" in argv  # before or after the subcommand
+    name = f"epicycle {args.command}"
     try:
         return args.func(args)
     except BrokenPipeError:  # output piped into a reader that stopped (e.g. `| head`)
         import os
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
-    except (ValueError, FileNotFoundError, RuntimeError) as exc:
-        print(f"epicycle {args.command}: error: {exc}", file=sys.stderr)
+    except KeyboardInterrupt:
+        if args.debug:
+            raise
+        print(f"{name}: interrupted; complete results are kept, an unfinished one is not "
+              "written over them", file=sys.stderr)
+        return 130
+    except (ValueError, OSError, RuntimeError) as exc:
+        if args.debug:
+            raise
+        print(f"{name}: error: {one_line(exc)}", file=sys.stderr)
         return 2
+    except Exception as exc:  # noqa: BLE001 - one line instead of a traceback
+        if args.debug:
+            raise
+        print(f"{name}: unexpected error: {type(exc).__name__}: {one_line(exc)} (rerun with "
+              "--debug for the traceback)", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

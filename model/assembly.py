@@ -313,14 +313,19 @@ class System:
         """Parameter values (SI) in the order of :meth:`parameters`; raises on gaps."""
         params = self.parameters()
         missing = [k for k in params if k not in values]
+        unknown = sorted(set(values) - set(params))
+        if unknown:   # a misspelt name is named, with the parameter it probably meant
+            import difflib
+            close = difflib.get_close_matches(unknown[0], list(params), n=1, cutoff=0.6)
+            raise ValueError(f"{self.name}: {unknown[0]!r} is not a parameter of the model"
+                             + (f"; did you mean {close[0]!r}?" if close else "")
+                             + (f" (and {len(unknown) - 1} more unknown)" if len(unknown) > 1
+                                else "") + " (see docs/derived/coordinates.md)")
         if missing:
             info = params[missing[0]]
             raise ValueError(f"{info.component}: parameter {info.name} ({info.unit}, "
                              f"{info.doc}) has no value" +
                              (f" (and {len(missing) - 1} more)" if len(missing) > 1 else ""))
-        unknown = sorted(set(values) - set(params))
-        if unknown:
-            raise ValueError(f"{self.name}: values given for unknown parameter(s) {unknown}")
         vec = np.array([float(values[k]) for k in params], dtype=float)
         bad = [k for k, v in zip(params, vec) if not np.isfinite(v)]
         if bad:
@@ -330,6 +335,8 @@ class System:
     def check_values(self, values: dict, tables=None) -> None:
         """Validate numeric values (SI) before any expensive work."""
         self.parameter_vector(values)
+        for info in self.parameters().values():   # every parameter against its domain
+            info.check(values[info.name])
         for c in self.components:
             c.check_values(values)
         tables = [] if tables is None else tables

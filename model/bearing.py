@@ -58,10 +58,11 @@ class BallBearing(Connection):
         self.n_balls = n_balls
         self.k_b = self.declare(k_b, "N/m^1.5", "combined ball-race Hertz stiffness (eq. 17)")
         self.clearance = self.declare(clearance, "m", "free radial travel c from the centred "
-                                      "position (half the radial internal clearance)")
-        self.d_ball = self.declare(d_ball, "m", "ball diameter D_b")
-        self.d_pitch = self.declare(d_pitch, "m", "pitch diameter D_p")
-        self.contact_angle = self.declare(contact_angle, "rad", "contact angle alpha_0")
+                                      "position (half the radial internal clearance)",
+                                      "nonnegative")
+        self.d_ball = self.declare(d_ball, "m", "ball diameter D_b", "positive")
+        self.d_pitch = self.declare(d_pitch, "m", "pitch diameter D_p", "positive")
+        self.contact_angle = self.declare(contact_angle, "rad", "contact angle alpha_0", "acute")
         self.cage0 = self.declare(cage0, "rad", "initial cage angle")
         self.faults: list[Fault] = list(faults)
         kinds = [f.kind for f in self.faults]

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-from .symbols import Hertz15, ParamInfo, check_identifier, coordinate, param, t
+from .symbols import DOMAINS, UNIT_DOMAINS, Hertz15, ParamInfo, check_identifier, coordinate, param, t
 
 
 class ModelError(ValueError):
@@ -78,10 +78,20 @@ class Component:
         self._coords: list[Coordinate] = []
 
     # declarations ---------------------------------------------------------------------
-    def declare(self, sym_or_name, unit: str, doc: str) -> sp.Symbol:
-        """Declare (or reuse) a parameter used by this component."""
+    def declare(self, sym_or_name, unit: str, doc: str, domain: str | None = None) -> sp.Symbol:
+        """Declare (or reuse) a parameter used by this component.
+
+        ``domain`` (:data:`~epicycle.model.symbols.DOMAINS`) defaults by unit
+        (:data:`~epicycle.model.symbols.UNIT_DOMAINS`: masses and inertias positive,
+        stiffness and damping non-negative), else ``"any"``; every value is checked
+        against it before any build.
+        """
         sym = param(sym_or_name) if isinstance(sym_or_name, str) else sym_or_name
-        self._params[sym.name] = ParamInfo(sym, unit, doc, self.name)
+        domain = domain or UNIT_DOMAINS.get(unit, "any")
+        if domain not in DOMAINS:
+            raise ModelError(f"{self.name}: parameter {sym.name}: domain {domain!r} is not one "
+                             f"of {DOMAINS}")
+        self._params[sym.name] = ParamInfo(sym, unit, doc, self.name, domain)
         return sym
 
     def add_coordinate(self, name: str, unit: str, doc: str):

@@ -36,7 +36,11 @@ def options_from_table(table: dict, where: str = "[model]") -> ModelOptions:
     kw = {}
     for k, v in table.items():
         if k not in _OPTION_TYPES:
-            raise ConfigError(f"{where}: unknown key {k!r} (allowed: {sorted(_OPTION_TYPES)})")
+            import difflib
+            close = difflib.get_close_matches(k, list(_OPTION_TYPES), n=1, cutoff=0.6)
+            raise ConfigError(f"{where}: unknown key {k!r}"
+                              + (f"; did you mean {close[0]!r}?" if close else "")
+                              + f" (allowed: {sorted(_OPTION_TYPES)})")
         if k == "faults":
             if not isinstance(v, list) or not all(
                     isinstance(f, list) and len(f) == 2 and isinstance(f[0], str)
@@ -44,21 +48,35 @@ def options_from_table(table: dict, where: str = "[model]") -> ModelOptions:
                 raise ConfigError(f"{where}: faults = {v!r} must be a list of [kind, planet]")
             v = tuple(tuple(f) for f in v)
         kw[k] = v
-    return ModelOptions(**kw)
+    opts = ModelOptions(**kw)
+    try:
+        opts.check()
+    except ValueError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+    return opts
 
 
 def load_config(path) -> tuple[ModelOptions, dict, dict]:
     """Read a model configuration: ``(options, values, tables)``."""
     path = Path(path)
+    if path.is_dir():
+        raise ConfigError(f"config file {str(path)!r} is a folder, not a file")
     if not path.is_file():
         raise ConfigError(f"config file {str(path)!r} does not exist")
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(path.read_bytes().decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not a UTF-8 text file (byte {exc.start}); a TOML "
+                          "configuration is needed") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not valid TOML ({exc})") from None
     unknown = set(data) - {"model", "parameters", "tables", "meta"}
     if unknown:
-        raise ConfigError(f"{path}: unknown section(s) {sorted(unknown)}")
+        raise ConfigError(f"{path}: unknown section(s) {sorted(unknown)} (allowed: meta, model, "
+                          "parameters, tables)")
+    for sec in ("model", "parameters", "tables"):
+        if sec in data and not isinstance(data[sec], dict):
+            raise ConfigError(f"{path}: {sec} = {data[sec]!r} must be a table [{sec}]")
     options = options_from_table(data.get("model", {}), f"{path} [model]")
     values = {}
     for k, v in data.get("parameters", {}).items():

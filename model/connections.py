@@ -123,10 +123,10 @@ class Mesh(Connection):
             raise ModelError(f"{name}: give exactly one of a constant stiffness or a table")
         self.kind, self.central, self.planet, self.carrier = kind, central, planet, carrier
         self.psi = self.declare(psi, "rad", f"{planet.doc}: angular position on the carrier")
-        self.alpha = self.declare(alpha, "rad", "operating pressure angle")
-        self.rb_c = self.declare(rb_central, "m", f"{central.doc}: base radius")
-        self.rb_p = self.declare(rb_planet, "m", "planet base radius")
-        self.teeth = self.declare(teeth, "1", f"{central.doc}: number of teeth")
+        self.alpha = self.declare(alpha, "rad", "operating pressure angle", "acute")
+        self.rb_c = self.declare(rb_central, "m", f"{central.doc}: base radius", "positive")
+        self.rb_p = self.declare(rb_planet, "m", "planet base radius", "positive")
+        self.teeth = self.declare(teeth, "1", f"{central.doc}: number of teeth", "positive")
         self.c = self.declare(c, "N s/m", f"{kind}-planet mesh damping")
         self.gamma = self.declare(gamma, "1", "sun-ring mesh phase, cycles") \
             if gamma is not None else sp.Integer(0)
@@ -181,7 +181,7 @@ class PinSupport(Connection):
         super().__init__(name)
         self.carrier, self.body = carrier, body
         self.psi = self.declare(psi, "rad", f"{body.doc}: pin angle on the carrier")
-        self.r_c = self.declare(r_c, "m", "carrier pin radius (centre distance)")
+        self.r_c = self.declare(r_c, "m", "carrier pin radius (centre distance)", "positive")
         self.k = self.declare(k, "N/m", f"{body.doc}: pin support stiffness")
         self.c = self.declare(c, "N s/m", f"{body.doc}: pin support damping")
 

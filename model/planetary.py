@@ -88,6 +88,15 @@ class ModelOptions:
         object.__setattr__(self, "faults", tuple(sorted(tuple(f) for f in self.faults)))
 
     def check(self):
+        for name in ("motor", "load", "housing"):
+            v = getattr(self, name)
+            if not isinstance(v, bool):
+                raise ModelError(f"options: {name} = {v!r} must be true or false (a boolean, "
+                                 "not a string or number)")
+        for name in ("planets", "balls", "harmonics", "table_size"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int):
+                raise ModelError(f"options: {name} = {v!r} must be an integer")
         if not isinstance(self.planets, int) or self.planets < 1:
             raise ModelError(f"options: planets = {self.planets!r} must be an integer >= 1")
         if self.support not in SUPPORTS:
@@ -108,6 +117,8 @@ class ModelOptions:
                 raise ModelError(f"options: fault {kind} needs support = 'ball'")
         if self.table_size < 4:
             raise ModelError(f"options: table_size = {self.table_size!r} must be >= 4")
+        if not 1 <= self.harmonics <= 8:
+            raise ModelError(f"options: harmonics = {self.harmonics!r} must be in 1..8")
 
     def as_dict(self):
         d = asdict(self)

@@ -43,6 +43,16 @@ def check_identifier(name: str, what: str = "name") -> str:
     return name
 
 
+DOMAINS = ("any", "positive", "nonnegative", "acute")
+"""The value domains a parameter can declare (:class:`ParamInfo`)."""
+
+UNIT_DOMAINS = {"kg": "positive", "kg m^2": "positive", "N/m": "nonnegative",
+                "N/m^1.5": "nonnegative", "N m/rad": "nonnegative", "N s/m": "nonnegative",
+                "N m s/rad": "nonnegative"}
+"""The domain a parameter of this unit gets when its declaration names none: a mass or an
+inertia is positive, a stiffness or a damping coefficient non-negative."""
+
+
 @dataclass(frozen=True)
 class ParamInfo:
     """Metadata of one model parameter.
@@ -57,12 +67,30 @@ class ParamInfo:
         What the parameter is.
     component : str
         Name of the component that declared it.
+    domain : str
+        The values it may take (:data:`DOMAINS`): ``"positive"`` (masses, inertias,
+        radii, lengths), ``"nonnegative"`` (stiffness, damping, clearance), ``"acute"``
+        (an angle in [0, pi/2) rad, e.g. a pressure or contact angle), ``"any"``.
     """
 
     symbol: sp.Symbol
     unit: str
     doc: str
     component: str
+    domain: str = "any"
+
+    def check(self, value) -> None:
+        """Raise ``ValueError`` naming the parameter, the value and its domain's rule."""
+        v = float(value)
+        where = f"{self.component}: parameter {self.name} = {value!r} ({self.unit}, {self.doc})"
+        if self.domain == "positive" and not v > 0:
+            raise ValueError(f"{where} must be > 0")
+        if self.domain == "nonnegative" and not v >= 0:
+            raise ValueError(f"{where} must be >= 0")
+        if self.domain == "acute" and not 0 <= v < math.pi / 2:
+            hint = (f"; it looks like degrees ({v:g} deg = {math.radians(v):.6g} rad)"
+                    if math.pi / 2 <= v <= 90 else "")
+            raise ValueError(f"{where} must be an angle in [0, pi/2) rad{hint}")
 
     @property
     def name(self) -> str:

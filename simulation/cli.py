@@ -13,7 +13,7 @@ def cmd_simulate(args) -> int:
     sc = load(args.scenario)
     path = simulate(sc, args.output, duration=args.duration, progress=not args.quiet,
                     variant=args.variant, save_state=args.save_state,
-                    integrator=args.integrator, rtol=args.rtol)
+                    integrator=args.integrator, rtol=args.rtol, force=args.force)
     from .output import read_attrs
     a = read_attrs(path)
     st = a["integrator"]
@@ -86,7 +86,9 @@ def _positive(text):
 def register(sub):
     p = sub.add_parser("simulate", help="simulate a scenario TOML file into HDF5")
     p.add_argument("scenario")
-    p.add_argument("-o", "--output", required=True)
+    p.add_argument("-o", "--output", required=True, help="result file (HDF5); an existing one "
+                   "is replaced only with --force")
+    p.add_argument("--force", action="store_true", help="replace an existing output file")
     p.add_argument("--duration", type=float, help="recorded length, s (overrides the file)")
     p.add_argument("--integrator", choices=list(INTEGRATORS))
     p.add_argument("--rtol", type=float)

@@ -29,7 +29,9 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-FORMAT = "epicycle-result-1"
+from epicycle.files import array_checksum, verify_checksums
+
+FORMAT = "epicycle-result-2"
 
 
 def hann_window(delta, width):
@@ -176,32 +178,64 @@ def signals_from_states(model, t, ys, p, sensors=(), static=None):
 
 
 def write_result(path, *, t, signals, attrs, state=None, state_names=None) -> Path:
-    """Write a result file atomically (temporary file, then rename)."""
+    """Write a result file atomically (temporary file in the same folder, then rename).
+
+    Every dataset's SHA-256 (:func:`epicycle.files.array_checksum`) goes into the
+    ``checksums`` attribute, so :func:`verify_result` finds damage inside the file.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    sums = {}
     try:
         with h5py.File(tmp, "w") as fh:
             fh.attrs["format"] = FORMAT
             for k, v in attrs.items():
                 fh.attrs[k] = json.dumps(v) if isinstance(v, (dict, list)) else v
-            fh.create_dataset("time", data=np.asarray(t, dtype=float))
+            t = np.asarray(t, dtype=float)
+            fh.create_dataset("time", data=t)
             fh["time"].attrs["unit"] = "s"
+            sums["time"] = array_checksum(t)
             g = fh.create_group("signals")
             g.attrs["fs"] = attrs.get("fs", 0.0)
             for name, (data, unit, doc) in signals.items():
-                ds = g.create_dataset(name, data=np.asarray(data, dtype=float),
-                                      compression="gzip", compression_opts=4)
+                data = np.asarray(data, dtype=float)
+                ds = g.create_dataset(name, data=data, compression="gzip", compression_opts=4)
                 ds.attrs["unit"] = unit
                 ds.attrs["description"] = doc
+                sums[f"signals/{name}"] = array_checksum(data)
             if state is not None:
                 ds = fh.create_dataset("state", data=state, compression="gzip")
                 ds.attrs["names"] = json.dumps(state_names)
+                sums["state"] = array_checksum(state)
+            fh.attrs["checksums"] = json.dumps(sums, sort_keys=True)
         os.replace(tmp, path)
     finally:
         if tmp.exists():
             tmp.unlink()
     return path
+
+
+def verify_result(path, content_hash: str | None = None) -> str | None:
+    """Why ``path`` is not a usable complete result, or None when it is.
+
+    Checks that it is an HDF5 file of :data:`FORMAT`, complete, of the scenario with
+    ``content_hash`` (when given), and that every dataset matches its checksum.
+    """
+    path = Path(path)
+    if not path.is_file():
+        return "missing"
+    try:
+        with h5py.File(path, "r") as fh:
+            if fh.attrs.get("format", "") != FORMAT:
+                return f"not a {FORMAT} file (format {fh.attrs.get('format', 'none')!r})"
+            if not bool(fh.attrs.get("complete", False)):
+                return "marked incomplete"
+            if content_hash is not None and fh.attrs.get("scenario_hash", "") != content_hash:
+                return "of another scenario (content hash differs)"
+            return verify_checksums(fh)
+    except OSError as exc:
+        return f"not a readable HDF5 file ({' '.join(str(exc).split())})"
 
 
 def read_attrs(path) -> dict:

@@ -42,8 +42,9 @@ def prepare(sc: scn.Scenario, variant: str | None = None, build: bool = True):
     known = system.parameters()
     unknown = sorted(set(sc.data["parameters"]) - set(known))
     if unknown:
-        raise scn.ScenarioError(f"{sc.source}: [parameters] {unknown} are not parameters of the "
-                                f"model (see docs/derived/coordinates.md)")
+        raise scn.ScenarioError(f"{sc.source}: parameters.{unknown[0]} is not a parameter of the "
+                                f"model{scn._nearest(unknown[0], known)} (see "
+                                "docs/derived/coordinates.md)")
     values = {k: v for k, v in values.items() if k in known}
     try:
         system.check_values(values, tables)
@@ -84,27 +85,34 @@ def recording_plan(model, p, y0, fs: float, oversample) -> dict:
 
 def simulate(sc: scn.Scenario, out_path, *, duration: float | None = None, progress: bool = True,
              variant: str | None = None, save_state: bool = False, integrator: str | None = None,
-             rtol: float | None = None):
+             rtol: float | None = None, force: bool = False):
     """Simulate ``sc`` and write ``out_path``; returns the path.
 
     Parameters
     ----------
-    duration : float, optional
-        Recorded length (s), overriding ``simulation.duration``.
+    duration, integrator, rtol : optional
+        Override ``simulation.duration`` (s), ``.integrator`` and ``.rtol``; they go
+        through the same rules as the scenario's keys.
     variant : {"minimal", "all-faults"}, optional
         Which compiled variant runs the scenario (see :func:`scenario.options`).
+    force : bool
+        Replace ``out_path`` if it exists (never when it is the scenario file itself).
+
+    A run that fails writes what it recorded to :func:`epicycle.files.partial_path`
+    (``run.partial.h5``), marked ``complete = False``, and leaves ``out_path`` as it was.
     """
+    from epicycle.files import check_output_file, partial_path
+    over = {k: v for k, v in (("duration", duration), ("integrator", integrator),
+                              ("rtol", rtol)) if v is not None}
+    if over:
+        try:
+            sc = sc.with_overrides(simulation=over)
+        except scn.ScenarioError as exc:
+            flags = ", ".join(f"--{k} {v!r}" for k, v in over.items())
+            raise scn.ScenarioError(f"{flags}: {exc}") from None
+    out_path = check_output_file(out_path, inputs=[sc.source] if Path(sc.source).exists()
+                                 else [], force=force)
     sim = dict(sc.data["simulation"])
-    if duration is not None:
-        if not (isinstance(duration, (int, float)) and np.isfinite(duration) and duration > 0):
-            raise scn.ScenarioError(f"--duration {duration!r} must be a positive number of seconds")
-        sim["duration"] = float(duration)
-    if integrator is not None:
-        if integrator not in scn.INTEGRATORS:
-            raise scn.ScenarioError(f"integrator {integrator!r} must be one of {scn.INTEGRATORS}")
-        sim["integrator"] = integrator
-    if rtol is not None:
-        sim["rtol"] = float(rtol)
     opts, values, tables, model, p = prepare(sc, variant)
     t_wall = time.perf_counter()
     run_in, dur, fs = sim["run_in"], sim["duration"], sim["fs"]
@@ -152,6 +160,15 @@ def simulate(sc: scn.Scenario, out_path, *, duration: float | None = None, progr
                         sink=recorder, method=sim["integrator"], rtol=sim["rtol"],
                         chunk=sim.get("chunk", 0.05), progress=progress,
                         max_step=sim.get("max_step"))
+    except KeyboardInterrupt:   # keep what was recorded, beside the target
+        signals, state = finished()
+        n = recorder.samples
+        attrs.update(complete=False, message="interrupted (Ctrl-C)",
+                     t_reached=float(t_out[n - 1]) if n else float(t_start), integrator={})
+        write_result(partial_path(out_path), t=t_out[:n] - run_in, signals=signals,
+                     attrs=attrs, state=state if save_state else None,
+                     state_names=model.states if save_state else None)
+        raise
     except SimulationError as exc:
         part = exc.result
         cause = likely_cause(model, recorder.last_state if recorder.last_state is not None
@@ -160,12 +177,13 @@ def simulate(sc: scn.Scenario, out_path, *, duration: float | None = None, progr
         n = recorder.samples
         attrs.update(complete=False, message=f"{exc}; likely cause: {cause}",
                      t_reached=float(part.stats.get("t_reached", 0.0)), integrator=part.stats)
-        write_result(out_path, t=t_out[:n] - run_in, signals=signals, attrs=attrs,
+        part_path = partial_path(out_path)
+        write_result(part_path, t=t_out[:n] - run_in, signals=signals, attrs=attrs,
                      state=state if save_state else None,
                      state_names=model.states if save_state else None)
         raise SimulationError(f"{sc.name}: {exc}; likely cause: {cause}. The {n} "
-                              f"samples recorded up to there are in {out_path} "
-                              "(complete = False)", part) from None
+                              f"samples recorded up to there are in {part_path} "
+                              f"(complete = False); {out_path} was not written", part) from None
     res.stats["wall_total_s"] = time.perf_counter() - t_wall
     attrs.update(complete=True, message=res.message, t_reached=float(res.stats["t_reached"]),
                  integrator=res.stats)

@@ -18,6 +18,7 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
+from epicycle.kinematics import carrier_speed_for_outer_race
 from epicycle.model.faults import FAULT_KINDS, spall_depth_limit
 from epicycle.model.hertz import CATALOGUE, BallBearingGeometry
 from epicycle.model.planetary import ModelOptions
@@ -54,7 +55,7 @@ SCHEMA = {
                   "output_shaft_stiffness": _NUM, "speed_loop_bandwidth": _NUM},
     "simulation": {"run_in": _NUM, "duration": _NUM, "fs": _NUM, "integrator": str,
                    "rtol": _NUM, "chunk": _NUM, "max_step": _NUM, "oversample": (int, str),
-                   "noise_snr_db": _NUM, "seed": int},
+                   "noise_snr_db": _NUM, "seed": int, "allow_aliasing": bool},
     "parameters": None,  # raw model parameters, SI
 }
 SENSOR_KEYS = {"name": str, "angle": _NUM, "width": _NUM, "mass": _NUM}
@@ -78,13 +79,30 @@ def _merge(base, over):
     return out
 
 
-def _read(path: Path) -> dict:
+def read_toml(path: Path, what: str = "scenario file", error=None) -> dict:
+    """A TOML file's tables (parsed, never evaluated); one-line errors naming the file."""
+    error = error or ScenarioError
+    path = Path(path)
+    if path.is_dir():
+        raise error(f"{what} {str(path)!r} is a folder, not a file")
     if not path.is_file():
-        raise ScenarioError(f"scenario file {str(path)!r} does not exist")
+        raise error(f"{what} {str(path)!r} does not exist")
     try:
-        return tomllib.loads(path.read_text())
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise error(f"{path}: not a UTF-8 text file (byte {exc.start}); a TOML {what} is needed"
+                    + (" (this is an HDF5 result)" if path.read_bytes()[:8] == b"\x89HDF\r\n\x1a\n"
+                       else "")) from None
+    except OSError as exc:
+        raise error(f"{path}: cannot be read ({exc.strerror})") from None
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{path}: not valid TOML ({exc})") from None
+        raise error(f"{path}: not valid TOML ({exc})") from None
+
+
+def _read(path: Path) -> dict:
+    return read_toml(path)
 
 
 @dataclass
@@ -139,6 +157,67 @@ def _type_ok(v, t):
     return isinstance(v, t)
 
 
+def _nearest(name, known) -> str:
+    """``"; did you mean 'x'?"`` for the closest known name, or ``""``."""
+    import difflib
+    close = difflib.get_close_matches(str(name), [str(k) for k in known], n=1, cutoff=0.6)
+    return f"; did you mean {close[0]!r}?" if close else ""
+
+
+POSITIVE = {
+    "gearbox": ("density", "support_stiffness", "ring_torsional_stiffness", "carrier_mass",
+                "carrier_inertia", "housing_mass", "housing_stiffness"),
+    "bearing": ("d_ball", "d_pitch", "m_inner", "m_outer", "m_sprung", "sprung_frequency",
+                "k_pin", "k_bore", "conformity"),
+    "operating": ("motor_inertia", "load_inertia", "input_shaft_stiffness",
+                  "output_shaft_stiffness", "speed_loop_bandwidth"),
+    "mesh": ("single_pair_stiffness",),
+}
+"""Keys that must be > 0 (a mass, inertia, stiffness or density of zero has no model)."""
+
+DAMPING_RATIOS = {"gearbox": ("mesh_damping_ratio", "support_damping_ratio",
+                              "housing_damping_ratio"),
+                  "bearing": ("sprung_damping_ratio",)}
+"""Fractions of critical damping, in [0, 1): an overdamped connection is refused."""
+
+SPEED_FACTOR_LIMIT = 1.0e6
+"""Highest speed factor ``n d_m`` of a planet bearing, rpm x mm: the outer race's speed
+against the carrier times the pitch diameter.  Oil-lubricated deep-groove ball bearings
+are rated up to about 0.5-1e6 in rolling-bearing practice (the ``n d_m`` speed factor of
+manufacturers' catalogues); above 1e6 the model's premises (no centrifugal ball loads,
+no gyroscopic moments, no cage slip, no lubricant film) no longer hold."""
+
+FS_PER_MESH = 2.56
+"""``simulation.fs`` must be at least this many times the mesh frequency (the analyser
+convention: the mesh line inside the band below the anti-alias filter's edge), unless
+``simulation.allow_aliasing = true``."""
+
+WAVINESS_LIMIT = 2.0
+"""Waviness amplitude ``amp0 + amp`` at most this many times the clearance plus the Hertz
+approach of the most loaded ball (module docstring of :func:`waviness_limit`)."""
+
+
+def waviness_limit(data: dict, geo) -> tuple[float, float, float]:
+    """``(limit, clearance, hertz approach)`` for a race's waviness amplitude, m.
+
+    The most loaded ball of a planet bearing under its static radial load ``F_r = T / (N
+    r_c)`` carries ``Q = 5 F_r / n_b`` (Stribeck's approximation) and
+    approaches by ``(Q / K)^(2/3)`` (the model's Hertz stiffness ``K``); a waviness of more
+    than :data:`WAVINESS_LIMIT` times ``c + delta`` drives contacts far past that, into
+    forces the Hertz law of a smooth elastic contact does not describe (1 mm on a 5 um
+    clearance gives 3e5 N).  Measured waviness amplitudes are 0.1-10 um.
+    """
+    from epicycle.model.hertz import ball_stiffness
+    g = data["gearbox"]
+    planets = data["model"].get("planets", 3)
+    r_c = g["module"] * (g["z_sun"] + g["z_planet"]) / 2
+    f_r = data["operating"]["load_torque"] / (planets * r_c)
+    q = 5 * f_r / geo.n_balls
+    delta = (q / ball_stiffness(geo)) ** (2 / 3) if q > 0 else 0.0
+    c = data["bearing"]["clearance"]
+    return WAVINESS_LIMIT * (c + delta), c, delta
+
+
 def validate(data: dict, source: str = "<dict>") -> None:
     """Check every key, type and rule; raise :class:`ScenarioError`."""
     def err(key, value, rule):
@@ -146,7 +225,8 @@ def validate(data: dict, source: str = "<dict>") -> None:
 
     for sec in data:
         if sec not in SCHEMA and sec not in ("faults", "sensors"):
-            err(f"[{sec}]", "...", f"unknown section (allowed: {sorted(SCHEMA) + ['faults', 'sensors']})")
+            err(f"[{sec}]", "...", f"unknown section{_nearest(sec, list(SCHEMA) + ['faults', 'sensors'])}"
+                f" (allowed: {sorted(SCHEMA) + ['faults', 'sensors']})")
     for sec, keys in SCHEMA.items():
         if sec not in data:
             err(f"[{sec}]", None, "section missing (or set base = \"default\")")
@@ -155,9 +235,11 @@ def validate(data: dict, source: str = "<dict>") -> None:
                 if not _type_ok(v, _NUM) or not math.isfinite(v):
                     err(f"{sec}.{k}", v, "must be a finite number (SI)")
             continue
+        if not isinstance(data[sec], dict):
+            err(f"[{sec}]", data[sec], "must be a table")
         for k, v in data[sec].items():
             if k not in keys:
-                err(f"{sec}.{k}", v, f"unknown key (allowed: {sorted(keys)})")
+                err(f"{sec}.{k}", v, f"unknown key{_nearest(k, keys)} (allowed: {sorted(keys)})")
             if not _type_ok(v, keys[k]):
                 tname = (" or ".join(x.__name__ for x in keys[k]) if isinstance(keys[k], tuple)
                          and keys[k] is not _NUM else getattr(keys[k], "__name__", "number"))
@@ -194,13 +276,37 @@ def validate(data: dict, source: str = "<dict>") -> None:
     if (g["z_sun"] + g["z_ring"]) % planets:
         err("gearbox.z_sun + z_ring", g["z_sun"] + g["z_ring"], f"must be divisible by "
             f"model.planets = {planets} for equally spaced planets")
-    for k in ("mesh_damping_ratio", "support_damping_ratio"):
-        if k in g and not 0 <= g[k] < 1:
-            err(f"gearbox.{k}", g[k], "must be in [0, 1)")
+    # planets must fit: adjacent tip circles (radius m (z_p + 2) / 2) may not overlap
+    a = g["module"] * (g["z_sun"] + g["z_planet"]) / 2
+    if planets > 1 and 2 * a * math.sin(math.pi / planets) <= g["module"] * (g["z_planet"] + 2):
+        err("model.planets", planets, f"do not fit: planet tip circles of diameter "
+            f"{g['module'] * (g['z_planet'] + 2) * 1e3:.4g} mm overlap on the {2 * a * 1e3:.4g} mm "
+            f"circle of centres (spacing {2 * a * math.sin(math.pi / planets) * 1e3:.4g} mm)")
+    m_ = data["model"]
+    for k, lo, hi in (("harmonics", 1, 8), ("table_size", 4, 65536), ("balls", 3, 100)):
+        if k in m_ and not lo <= m_[k] <= hi:
+            err(f"model.{k}", m_[k], f"must be an integer in {lo}..{hi}")
+    if m_.get("omega", "state") not in ("state", "nominal"):
+        err("model.omega", m_["omega"], "must be 'state' or 'nominal'")
+    if m_.get("variant", "minimal") not in ("minimal", "all-faults"):
+        err("model.variant", m_["variant"], "must be 'minimal' or 'all-faults'")
+    for sec, keys in DAMPING_RATIOS.items():
+        for k in keys:
+            if k in data[sec] and not 0 <= data[sec][k] < 1:
+                err(f"{sec}.{k}", data[sec][k], "must be a damping ratio in [0, 1) (fraction of "
+                    "critical; 1 and above is overdamped)")
     for sec in ("gearbox", "bearing", "operating"):
         for k, v in data[sec].items():
             if isinstance(v, _NUM) and not isinstance(v, bool) and v < 0:
                 err(f"{sec}.{k}", v, "must be >= 0")
+    for sec, keys in POSITIVE.items():
+        for k in keys:
+            if k in data[sec] and not data[sec][k] > 0:
+                err(f"{sec}.{k}", data[sec][k], "must be > 0")
+    if g["pressure_angle"] >= math.pi / 2:
+        hint = (f" (it looks like degrees: {g['pressure_angle']:g} deg = "
+                f"{math.radians(g['pressure_angle']):.6g} rad)" if g["pressure_angle"] <= 90 else "")
+        err("gearbox.pressure_angle", g["pressure_angle"], f"must be in (0, pi/2) rad{hint}")
     m = data["mesh"]
     if m["stiffness"] not in ("square-wave", "table", "constant"):
         err("mesh.stiffness", m["stiffness"], "must be 'square-wave', 'table' or 'constant'")
@@ -212,19 +318,39 @@ def validate(data: dict, source: str = "<dict>") -> None:
             if len(tab) < 4:
                 err(f"mesh.{k}", f"{len(tab)} values", "needs at least 4 values")
     b = data["bearing"]
-    if "catalogue" in b:
+    own = [k for k in ("d_ball", "d_pitch", "n_balls") if k in b]
+    if b.get("catalogue", "custom") != "custom":
         if b["catalogue"] not in CATALOGUE:
-            err("bearing.catalogue", b["catalogue"], f"unknown (known: {sorted(CATALOGUE)})")
-    elif not all(k in b for k in ("d_ball", "d_pitch", "n_balls")):
-        err("bearing", "...", "give catalogue or all of d_ball, d_pitch, n_balls")
+            err("bearing.catalogue", b["catalogue"], f"unknown{_nearest(b['catalogue'], CATALOGUE)}"
+                f" (known: {sorted(CATALOGUE)}, or \"custom\" with d_ball, d_pitch, n_balls)")
+        if own:
+            cat = CATALOGUE[b["catalogue"]]
+            err(f"bearing.{own[0]}", b[own[0]], f"conflicts with bearing.catalogue = "
+                f"{b['catalogue']!r} ({cat.n_balls} balls of {cat.d_ball * 1e3:.4g} mm on "
+                f"{cat.d_pitch * 1e3:.4g} mm): set catalogue = \"custom\" to give the geometry "
+                "yourself")
+    elif len(own) < 3:
+        err("bearing", "...", "give catalogue, or catalogue = \"custom\" with all of d_ball, "
+            f"d_pitch, n_balls (missing: {sorted(set(('d_ball', 'd_pitch', 'n_balls')) - set(own))})")
     geo = geometry(b)
     try:
         geo.check()
     except ValueError as exc:
         err("bearing", "geometry", str(exc))
+    if "balls" in m_ and m_["balls"] != geo.n_balls:
+        err("model.balls", m_["balls"], f"contradicts the bearing's {geo.n_balls} balls ("
+            f"bearing.{'n_balls' if 'n_balls' in b else 'catalogue'} = "
+            f"{b.get('n_balls', b.get('catalogue'))!r}); give the number of balls in [bearing]")
     op = data["operating"]
     if not op["outer_race_speed"] > 0:
         err("operating.outer_race_speed", op["outer_race_speed"], "must be > 0 rad/s")
+    ndm = op["outer_race_speed"] * 60 / (2 * math.pi) * geo.d_pitch * 1e3
+    if ndm > SPEED_FACTOR_LIMIT:
+        err("operating.outer_race_speed", op["outer_race_speed"], f"gives a speed factor n d_m = "
+            f"{ndm:.3g} rpm mm above {SPEED_FACTOR_LIMIT:.0e} (a ball bearing's limit, "
+            f"scenario.SPEED_FACTOR_LIMIT): at most "
+            f"{SPEED_FACTOR_LIMIT / (geo.d_pitch * 1e3) * 2 * math.pi / 60:.4g} rad/s for this "
+            "bearing")
     s = data["simulation"]
     for k in ("duration", "fs", "rtol"):
         if not s[k] > 0:
@@ -237,6 +363,17 @@ def validate(data: dict, source: str = "<dict>") -> None:
         err("simulation.rtol", s["rtol"], "must be in [1e-12, 1e-2]")
     if s["duration"] * s["fs"] < 64:
         err("simulation.duration * fs", s["duration"] * s["fs"], "must give >= 64 samples")
+    for k in ("chunk", "max_step"):
+        if k in s and not s[k] > 0:
+            err(f"simulation.{k}", s[k], "must be > 0 s")
+    if "allow_aliasing" in s and not isinstance(s["allow_aliasing"], bool):
+        err("simulation.allow_aliasing", s["allow_aliasing"], "must be true or false")
+    omega_c = carrier_speed_for_outer_race(op["outer_race_speed"], g["z_planet"], g["z_ring"])
+    f_mesh = omega_c / (2 * math.pi) * g["z_ring"]   # ring fixed: Z_r f_c
+    if s["fs"] < FS_PER_MESH * f_mesh and not s.get("allow_aliasing", False):
+        err("simulation.fs", s["fs"], f"is below {FS_PER_MESH} x the mesh frequency "
+            f"{f_mesh:.5g} Hz = {FS_PER_MESH * f_mesh:.5g} Hz: the mesh line would not be recorded "
+            "(raise fs, or set simulation.allow_aliasing = true)")
     if "oversample" in s:
         ov = s["oversample"]
         if isinstance(ov, str) and ov != "auto":
@@ -252,7 +389,8 @@ def validate(data: dict, source: str = "<dict>") -> None:
         """Unknown keys and wrong types in one [[sensors]]/[[faults]] table."""
         for k, v in table.items():
             if k not in keys:
-                err(f"{where}.{k}", v, f"unknown key{what} (allowed: {sorted(keys)})")
+                err(f"{where}.{k}", v, f"unknown key{what}{_nearest(k, keys)} (allowed: "
+                    f"{sorted(keys)})")
             if not _type_ok(v, keys[k]) or (keys[k] is _NUM and not math.isfinite(v)):
                 err(f"{where}.{k}", v, "must be a finite number" if keys[k] is _NUM else
                     f"must be of type {keys[k].__name__}")
@@ -308,6 +446,12 @@ def validate(data: dict, source: str = "<dict>") -> None:
             for k in ("amp0", "amp"):
                 if f[k] < 0:
                     err(f"{where}.{k}", f[k], "must be >= 0")
+            limit, c, delta = waviness_limit(data, geo)
+            if f["amp0"] + f["amp"] > limit:
+                err(f"{where}.amp0 + amp", f["amp0"] + f["amp"], f"exceeds {limit:.3g} m = "
+                    f"{WAVINESS_LIMIT:g} x (clearance {c:.3g} m + Hertz approach {delta:.3g} m of "
+                    "the most loaded ball): contacts beyond the Hertz law "
+                    "(scenario.waviness_limit)")
         else:
             spacing = 2 * math.pi / geo.n_balls
             width, depth = f["width"], f["depth"]
@@ -330,9 +474,15 @@ def validate(data: dict, source: str = "<dict>") -> None:
             err(f"{where}.ball", f["ball"], f"must be in 1..{geo.n_balls}")
 
 
+def _own_bearing(b: dict) -> dict:
+    """``catalogue = "custom"`` means: the geometry is the table's own d_ball, d_pitch,
+    n_balls (the model's reader takes a missing catalogue that way)."""
+    return {k: v for k, v in b.items() if not (k == "catalogue" and v == "custom")}
+
+
 def geometry(b: dict) -> BallBearingGeometry:
     try:
-        return bearing_geometry(b)
+        return bearing_geometry(_own_bearing(b))
     except (KeyError, ValueError, TypeError) as exc:
         raise ScenarioError(f"bearing: {exc}") from None
 
@@ -367,6 +517,7 @@ def to_model(sc: Scenario, opts: ModelOptions):
     tables : list of ndarray
     """
     d = sc.data
+    d = {**d, "bearing": _own_bearing(d["bearing"])}
     v, tables = gearbox_values(d, opts.planets, opts.table_size, opts.mesh, opts.omega)
     # faults: every fault term of the variant gets values; absent ones are switched off
     given = {(f["kind"], f.get("planet", 1)): f for f in d.get("faults", [])}

@@ -23,6 +23,24 @@ def check_resolution(scen) -> None:
                              f"at least {MIN_CAGE_BINS} bins between them: duration >= {need:.3g} s")
 
 
+def check_scheduler(address: str, timeout: float = 5.0) -> None:
+    """Refuse a scheduler address that is malformed or does not answer, before any work."""
+    import socket
+    from urllib.parse import urlsplit
+    u = urlsplit(address if "://" in address else f"tcp://{address}")
+    try:
+        host, port = u.hostname, u.port
+    except ValueError:
+        host = port = None
+    if u.scheme not in ("tcp", "tls") or not host or not port:
+        raise ValueError(f"--scheduler {address!r} must be an address tcp://HOST:PORT")
+    try:
+        socket.create_connection((host, port), timeout=timeout).close()
+    except OSError as exc:
+        raise ValueError(f"--scheduler {address}: no scheduler answers there ({exc.strerror or exc}"
+                         "); start one with `dask scheduler` or drop --scheduler") from None
+
+
 def cmd_study(args) -> int:
     from .report import write_report
     from .runner import run_study
@@ -35,6 +53,10 @@ def cmd_study(args) -> int:
             raise ValueError(f"--{name.replace('_', '-')} {v!r} must be a finite number of seconds >= 0")
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers {args.workers} must be >= 1")
+    from epicycle.files import check_output_folder
+    check_output_folder(args.output, flag="-o")
+    if args.scheduler:
+        check_scheduler(args.scheduler)
     scen = build_scenarios(full=args.full, duration=args.duration, run_in=args.run_in)
     check_resolution(scen)
     out = Path(args.output)

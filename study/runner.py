@@ -8,8 +8,11 @@
   and concurrent builds cannot collide (the variant folder appears by an atomic rename).
 * Each task writes one HDF5 file atomically (temporary file, then rename) and returns
   a small record; the manifest (``manifest.json``) is rewritten atomically after every
-  completion.  A result whose file exists, is complete and carries the scenario's
-  content hash is skipped, so an interrupted study resumes where it stopped.
+  completion.  A result whose file exists, is complete, carries the scenario's
+  content hash and whose every dataset matches its checksum is skipped, so an
+  interrupted study resumes where it stopped; any other file there is recomputed and
+  the manifest says why (``recomputed``).  The manifest is rebuilt from the files
+  when it is missing, unreadable or behind them.
 * A worker that dies mid-task has its task rescheduled by the scheduler (Dask's
   ``allowed-failures``), and an exception is retried (``retries``); a task is idempotent
   (same file, same content), so nothing is lost or duplicated.
@@ -25,17 +28,16 @@ from pathlib import Path
 from epicycle.simulation import scenario as scn
 
 
+def result_problem(path: Path, content_hash: str) -> str | None:
+    """Why ``path`` is not a complete, undamaged result of the scenario, or None."""
+    from epicycle.simulation.output import verify_result
+    return verify_result(path, content_hash)
+
+
 def result_is_valid(path: Path, content_hash: str) -> bool:
-    """True if ``path`` is a complete result of the scenario with ``content_hash``."""
-    if not path.is_file():
-        return False
-    try:
-        import h5py
-        with h5py.File(path, "r") as fh:
-            return bool(fh.attrs.get("complete", False)) and \
-                fh.attrs.get("scenario_hash", "") == content_hash
-    except OSError:
-        return False
+    """True if ``path`` is a complete result of the scenario with ``content_hash`` whose
+    datasets all match their checksums."""
+    return result_problem(path, content_hash) is None
 
 
 def run_task(sid: str, data: dict, out_dir: str, content_hash: str) -> dict:
@@ -50,9 +52,20 @@ def run_task(sid: str, data: dict, out_dir: str, content_hash: str) -> dict:
     if sc.content_hash != content_hash:
         raise RuntimeError(f"{sid}: scenario hash changed in transit")
     t0 = time.perf_counter()
-    simulate(sc, path, progress=False)
+    simulate(sc, path, progress=False, force=True)  # a damaged or stale file is redone
     return {"id": sid, "status": "complete", "file": path.name, "hash": content_hash,
             "skipped": False, "wall_s": time.perf_counter() - t0, "pid": os.getpid()}
+
+
+def read_manifest(path: Path) -> dict:
+    """The manifest, or ``{}`` when it is missing or not readable (it is then rebuilt from
+    the result files, which are checked one by one in any case)."""
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return {}
+    return data if isinstance(data, dict) and all(isinstance(v, dict) for v in data.values()) \
+        else {}
 
 
 def _write_manifest(out_dir: Path, manifest: dict) -> None:
@@ -91,15 +104,20 @@ def run_study(scenarios, out_dir, *, workers: int = 2, scheduler: str | None = N
         prepare_check(sc)
     prebuild(scenarios)
     manifest_path = out_dir / "manifest.json"
-    manifest = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
+    manifest = read_manifest(manifest_path)
     todo = []
-    for d, sc in scenarios:
+    for d, sc in scenarios:   # the files decide, whatever the manifest said
         h = sc.content_hash
         entry = {"hash": h, "file": f"{d['id']}.h5", "group": d["group"]}
-        if result_is_valid(out_dir / f"{d['id']}.h5", h):
-            manifest[d["id"]] = {**manifest.get(d["id"], {}), **entry, "status": "complete"}
+        problem = result_problem(out_dir / f"{d['id']}.h5", h)
+        if problem is None:
+            old = manifest.get(d["id"], {})
+            manifest[d["id"]] = {**(old if old.get("hash") == h else {}), **entry,
+                                 "status": "complete"}
         else:
             manifest[d["id"]] = {**entry, "status": "pending"}
+            if problem != "missing":
+                manifest[d["id"]]["recomputed"] = f"the file there was {problem}"
             todo.append((d["id"], sc))
     _write_manifest(out_dir, manifest)
     if not todo:

@@ -235,10 +235,15 @@ def test_failure_keeps_what_was_recorded(tmp_path, monkeypatch):
     # the Python-level rhs wrapper only reaches scipy's solvers (the compiled loop calls
     # the C function; its failure path is tested in test_integrators.py)
     sc = short(scn.load(DEFAULT), chunk=0.01, integrator="odeint")
-    path = tmp_path / "fail.h5"
+    target = tmp_path / "fail.h5"
+    target.write_bytes(b"a complete result of an earlier run")
     with pytest.raises(SimulationError, match=r"t = 0.1[23]") as err:
-        simulate(sc, path, progress=False)
+        simulate(sc, target, progress=False, force=True)
     assert "recorded up to there" in str(err.value)
+    # the partial result goes beside the target, which is left as it was
+    assert target.read_bytes() == b"a complete result of an earlier run"
+    path = tmp_path / "fail.partial.h5"
+    assert str(path) in str(err.value)
     a = read_attrs(path)
     assert a["complete"] is False or a["complete"] == np.False_
     assert 0.1 <= a["t_reached"] < 0.14

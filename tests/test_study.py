@@ -65,6 +65,27 @@ def test_runner_survives_a_killed_worker_and_resumes(tmp_path, monkeypatch):
                         lambda *a, **k: (_ for _ in ()).throw(AssertionError("resimulated")))
     again = runner.run_study(scen, tmp_path, workers=2, progress=False)
     assert all(v["status"] == "complete" for v in again.values())
+    monkeypatch.undo()
+
+    # damage inside one file (attributes intact) and truncate the manifest: the resumed
+    # study finds the damage by the checksums, recomputes that file only, says why, and
+    # rebuilds the manifest from the files
+    import h5py
+    victim = tmp_path / "loc-outer.h5"
+    with h5py.File(victim, "r+") as fh:
+        fh["signals/carrier_speed"][10:20] = 0.0
+    assert not runner.result_is_valid(victim, dict((d["id"], sc) for d, sc in scen)[
+        "loc-outer"].content_hash)
+    (tmp_path / "manifest.json").write_text('{"healthy": {"sta')
+    stamps = {p.name: p.stat().st_mtime_ns for p in tmp_path.glob("*.h5")}
+    third = runner.run_study(scen, tmp_path, workers=1, progress=False)
+    assert all(v["status"] == "complete" for v in third.values()), third
+    assert "checksum" in third["loc-outer"]["recomputed"]
+    assert [k for k, v in third.items() if "recomputed" in v] == ["loc-outer"]
+    changed = [p.name for p in tmp_path.glob("*.h5") if p.stat().st_mtime_ns != stamps[p.name]]
+    assert changed == ["loc-outer.h5"]
+    for d, sc in scen:
+        assert runner.result_is_valid(tmp_path / f"{d['id']}.h5", sc.content_hash)
 
 
 def test_invalid_scenario_stops_the_study_before_work(tmp_path):
