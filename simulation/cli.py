@@ -13,7 +13,8 @@ def cmd_simulate(args) -> int:
     sc = load(args.scenario)
     path = simulate(sc, args.output, duration=args.duration, progress=not args.quiet,
                     variant=args.variant, save_state=args.save_state,
-                    integrator=args.integrator, rtol=args.rtol, force=args.force)
+                    integrator=args.integrator, rtol=args.rtol, force=args.force,
+                    allow_aliasing=True if args.allow_aliasing else None)
     from .output import read_attrs
     a = read_attrs(path)
     st = a["integrator"]
@@ -42,10 +43,17 @@ def cmd_frequencies(args) -> int:
     return 0
 
 
+LINES_FMAX = 1e5
+"""Highest ``--fmax`` of ``epicycle lines``, Hz."""
+
+
 def cmd_lines(args) -> int:
     from epicycle.lines import Bounds, aliases, scenario_catalogue
 
     from .scenario import load
+    if args.fmax > LINES_FMAX:
+        raise ValueError(f"--fmax {args.fmax:g} must be at most {LINES_FMAX:g} Hz (above the "
+                         "model's highest natural frequencies no line is resolved)")
     sc = load(args.scenario)
     cat = scenario_catalogue(sc, frame=args.frame, bounds=Bounds(fmax=args.fmax))
     tiers = ("primary",) if args.tier == "primary" else ("primary", "combination")
@@ -89,6 +97,8 @@ def register(sub):
     p.add_argument("-o", "--output", required=True, help="result file (HDF5); an existing one "
                    "is replaced only with --force")
     p.add_argument("--force", action="store_true", help="replace an existing output file")
+    p.add_argument("--allow-aliasing", action="store_true", help="accept fs below 2.56 x the "
+                   "mesh frequency (simulation.allow_aliasing)")
     p.add_argument("--duration", type=float, help="recorded length, s (overrides the file)")
     p.add_argument("--integrator", choices=list(INTEGRATORS))
     p.add_argument("--rtol", type=float)

@@ -85,7 +85,8 @@ def recording_plan(model, p, y0, fs: float, oversample) -> dict:
 
 def simulate(sc: scn.Scenario, out_path, *, duration: float | None = None, progress: bool = True,
              variant: str | None = None, save_state: bool = False, integrator: str | None = None,
-             rtol: float | None = None, force: bool = False):
+             rtol: float | None = None, force: bool = False,
+             allow_aliasing: bool | None = None):
     """Simulate ``sc`` and write ``out_path``; returns the path.
 
     Parameters
@@ -103,12 +104,13 @@ def simulate(sc: scn.Scenario, out_path, *, duration: float | None = None, progr
     """
     from epicycle.files import check_output_file, partial_path
     over = {k: v for k, v in (("duration", duration), ("integrator", integrator),
-                              ("rtol", rtol)) if v is not None}
+                              ("rtol", rtol), ("allow_aliasing", allow_aliasing))
+            if v is not None}
     if over:
         try:
             sc = sc.with_overrides(simulation=over)
         except scn.ScenarioError as exc:
-            flags = ", ".join(f"--{k} {v!r}" for k, v in over.items())
+            flags = ", ".join(f"--{k.replace('_', '-')} {v!r}" for k, v in over.items())
             raise scn.ScenarioError(f"{flags}: {exc}") from None
     out_path = check_output_file(out_path, inputs=[sc.source] if Path(sc.source).exists()
                                  else [], force=force)

@@ -22,7 +22,7 @@ from epicycle.kinematics import carrier_speed_for_outer_race
 from epicycle.model.faults import FAULT_KINDS, spall_depth_limit
 from epicycle.model.hertz import CATALOGUE, BallBearingGeometry
 from epicycle.model.planetary import ModelOptions
-from epicycle.model.reference import bearing_geometry, gearbox_values
+from epicycle.model.reference import bearing_geometry, contact_ratio, gearbox_values
 
 from .integrate import INTEGRATORS  # one list of integrators
 
@@ -187,6 +187,13 @@ are rated up to about 0.5-1e6 in rolling-bearing practice (the ``n d_m`` speed f
 manufacturers' catalogues); above 1e6 the model's premises (no centrifugal ball loads,
 no gyroscopic moments, no cage slip, no lubricant film) no longer hold."""
 
+MAX_SAMPLES = 2e7
+"""Most output samples per signal of one run (``duration * fs``): about 30 signals of
+8 bytes each are held in memory before they are written."""
+
+MAX_RUN_IN = 100.0
+"""Longest run-in, s."""
+
 FS_PER_MESH = 2.56
 """``simulation.fs`` must be at least this many times the mesh frequency (the analyser
 convention: the mesh line inside the band below the anti-alias filter's edge), unless
@@ -303,13 +310,36 @@ def validate(data: dict, source: str = "<dict>") -> None:
         for k in keys:
             if k in data[sec] and not data[sec][k] > 0:
                 err(f"{sec}.{k}", data[sec][k], "must be > 0")
-    if g["pressure_angle"] >= math.pi / 2:
-        hint = (f" (it looks like degrees: {g['pressure_angle']:g} deg = "
-                f"{math.radians(g['pressure_angle']):.6g} rad)" if g["pressure_angle"] <= 90 else "")
-        err("gearbox.pressure_angle", g["pressure_angle"], f"must be in (0, pi/2) rad{hint}")
+    pa = g["pressure_angle"]
+    if not math.radians(10) <= pa <= math.radians(45):
+        hint = (f" (it looks like degrees: {pa:g} deg = {math.radians(pa):.6g} rad)"
+                if 10 <= pa <= 45 else "")
+        err("gearbox.pressure_angle", pa, "must be an involute pressure angle in [10, 45] deg = "
+            f"[{math.radians(10):.4f}, {math.radians(45):.4f}] rad{hint}")
     m = data["mesh"]
     if m["stiffness"] not in ("square-wave", "table", "constant"):
         err("mesh.stiffness", m["stiffness"], "must be 'square-wave', 'table' or 'constant'")
+    if m.get("single_pair_stiffness", 1.0) < 0 or m.get("smoothing", 0.04) < 0:
+        k = "smoothing" if m.get("smoothing", 0.04) < 0 else "single_pair_stiffness"
+        err(f"mesh.{k}", m[k], "must be >= 0")
+    if m["stiffness"] == "square-wave":   # model/reference.py mesh_stiffness_table
+        try:
+            eps = {"sun": contact_ratio(g["z_sun"], g["z_planet"], False, g["module"],
+                                        g["pressure_angle"]),
+                   "ring": contact_ratio(g["z_planet"], g["z_ring"], True, g["module"],
+                                         g["pressure_angle"])}
+        except ValueError:
+            eps = {"sun": float("nan"), "ring": float("nan")}
+        for name, e in eps.items():
+            if not 1 < e < 2:
+                err("gearbox.z_sun, z_planet, z_ring, pressure_angle", "...", f"give a {name}-planet "
+                    f"contact ratio of {e:.4g}; the square-wave mesh needs it in (1, 2) (or use "
+                    "mesh.stiffness = 'table')")
+        smooth = m.get("smoothing", 0.04)
+        room = min(min(e - 1, 2 - e) for e in eps.values())
+        if not 0 < smooth < room:
+            err("mesh.smoothing", smooth, f"must be in (0, {room:.4g}) cycles: smaller than both "
+                "contact zones of the mesh cycle")
     if m["stiffness"] == "table":
         for k in ("sun_planet", "ring_planet"):
             tab = m.get(k)
@@ -366,6 +396,15 @@ def validate(data: dict, source: str = "<dict>") -> None:
     for k in ("chunk", "max_step"):
         if k in s and not s[k] > 0:
             err(f"simulation.{k}", s[k], "must be > 0 s")
+    if s["fs"] > 1e7:
+        err("simulation.fs", s["fs"], "must be at most 1e7 Hz (the model's highest natural "
+            "frequency is tens of kHz)")
+    if s["duration"] * s["fs"] > MAX_SAMPLES:
+        err("simulation.duration * fs", s["duration"] * s["fs"], f"is more than {MAX_SAMPLES:.0e} "
+            "samples per signal (memory: about 30 signals of 8 bytes each); split the record")
+    if s["run_in"] > MAX_RUN_IN:
+        err("simulation.run_in", s["run_in"], f"must be at most {MAX_RUN_IN:g} s (transients of "
+            "the default gearbox decay in well under 1 s)")
     if "allow_aliasing" in s and not isinstance(s["allow_aliasing"], bool):
         err("simulation.allow_aliasing", s["allow_aliasing"], "must be true or false")
     omega_c = carrier_speed_for_outer_race(op["outer_race_speed"], g["z_planet"], g["z_ring"])

@@ -288,3 +288,37 @@ def test_bad_sensors_are_refused_by_name(sensor, match):
     data = {"base": "default", "scenario": {"name": "bad"}, "sensors": [sensor]}
     with pytest.raises(scn.ScenarioError, match=match):
         scn.from_dict(data)
+
+
+def test_ctrl_c_keeps_the_target_and_writes_the_partial_beside_it(tmp_path, monkeypatch):
+    """Ctrl-C during the run: status 130, one line, the existing result untouched, what was
+    recorded in run.partial.h5 (marked incomplete)."""
+    import contextlib
+    import io
+
+    import epicycle.simulation.run as run
+    from epicycle.cli import main
+    real = run.integrate
+
+    def interrupted(model, p, y0, *, t_start, t_end, t_record, sink, **kw):
+        n = len(t_record) // 3   # a third of the record, then the user presses Ctrl-C
+        real(model, p, y0, t_start=t_start, t_end=float(t_record[n]), t_record=t_record[:n + 1],
+             sink=sink, **kw)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(run, "integrate", interrupted)
+    scen = tmp_path / "s.toml"
+    scen.write_text('base = "default"\n[simulation]\nduration = 0.2\nrun_in = 0.05\n')
+    target = tmp_path / "run.h5"
+    target.write_bytes(b"an earlier complete result")
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        rc = main(["simulate", str(scen), "-o", str(target), "--force", "--quiet"])
+    assert rc == 130
+    assert len(err.getvalue().strip().splitlines()) == 1, err.getvalue()
+    assert target.read_bytes() == b"an earlier complete result"
+    part = tmp_path / "run.partial.h5"
+    a = read_attrs(part)
+    assert not a["complete"] and "interrupted" in a["message"]
+    with h5py.File(part, "r") as fh:
+        assert 0 < fh["time"].shape[0] < round(0.2 * a["fs"])
