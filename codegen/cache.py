@@ -3,7 +3,8 @@
 A variant's key hashes: every Python source under ``model/`` and ``codegen/`` (found by
 glob, so that a new module is never missed), the shared kinematics
 (``epicycle/kinematics.py``, which the bearing's cage and spin angles come from), the
-templates, the generator version and the variant's structural options.  The per-file
+templates, the generator version, the numpy version (the wrapper uses numpy's C API) and
+the variant's structural options.  The per-file
 hashes are kept in the variant's ``meta.json`` so that a stale module can say which file
 changed.
 """
@@ -47,8 +48,9 @@ def file_hashes() -> dict[str, str]:
 
 def variant_hash(options: dict, hashes: dict | None = None, cse: bool = True) -> str:
     hashes = file_hashes() if hashes is None else hashes
+    import numpy  # the wrapper is compiled against numpy's C API
     blob = json.dumps({"files": hashes, "options": options, "generator": GENERATOR_VERSION,
-                       "cse": cse}, sort_keys=True)
+                       "cse": cse, "numpy": numpy.__version__}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()
 
 

@@ -14,8 +14,20 @@ import sysconfig
 import time
 from pathlib import Path
 
-CFLAGS = ["-O2", "-fPIC", "-fno-math-errno", "-std=gnu99"]
-"""``-fno-math-errno`` lets gcc inline sqrt; it changes no result (no -ffast-math)."""
+CFLAGS = ["-O3", "-fPIC", "-fno-math-errno", "-std=gnu99"]
+"""Compiler flags of every variant (measured: ``bench/bench_flags.py``, docs/performance.md).
+
+* ``-O3``: results bit-identical to ``-O2``; the compiled dopri5 loop 16 % faster.
+* ``-fno-math-errno`` lets gcc inline sqrt; it changes no result.
+* no ``-march=native``: it enables FMA contraction, which changes results in the last
+  bit (5.8e-16 on the rhs, 3e-4 on a 0.2 s trajectory of this sensitive model) and ties a
+  build to one CPU (a Dask worker on another machine could not load it); the Jacobian
+  would be 25 % faster.
+* never ``-ffast-math``: ``-ffinite-math-only`` removes the NaN/inf checks the compiled
+  integrator stops on, reassociation changes the mesh deflections (sums of large
+  rotations that cancel to um, see tests/test_codegen.py random_state), and linking it
+  sets flush-to-zero for the whole process.
+"""
 
 
 class CompileError(RuntimeError):
@@ -42,13 +54,16 @@ def compile_variant(folder: Path, module: str, cc: str | None = None) -> dict:
          "cython", pyx)
     timings["cython"] = time.perf_counter() - t0
     include = sysconfig.get_paths()["include"]
+    import numpy
+    np_include = numpy.get_include()
     t0 = time.perf_counter()
     objs, procs = [], []
     sources = [(folder / f"{module}.c", []), (folder / "rk.c", []),
                (wrapper_c, ["-Wno-unused-function"])]
     for src, flags in sources:
         obj = src.with_suffix(".o")
-        cmd = [cc, *CFLAGS, *flags, f"-I{include}", f"-I{folder}", "-c", str(src), "-o", str(obj)]
+        cmd = [cc, *CFLAGS, *flags, f"-I{include}", f"-I{np_include}", f"-I{folder}",
+               "-DNPY_NO_DEPRECATED_API=NPY_1_7_API_VERSION", "-c", str(src), "-o", str(obj)]
         procs.append((subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                        text=True), cmd, src))
         objs.append(obj)

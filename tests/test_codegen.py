@@ -285,6 +285,47 @@ def test_accepts_non_contiguous_views(small, rng):
 
 
 @pytest.mark.slow
+def test_thin_wrapper_writes_into_out_and_checks_it(small, rng):
+    """``out=`` is filled in place and returned; a wrong ``out`` is named; the batched
+    entry equals the single calls; inputs of another dtype are converted."""
+    m, system, p = small
+    mod = m.module
+    ys = np.stack([random_state(system, rng) for _ in range(5)])
+    ts = np.linspace(0.0, 0.01, 5)
+    out = np.empty(m.n_states)
+    got = mod.rhs(ts[2], ys[2], p, out)
+    assert got is out
+    np.testing.assert_array_equal(out, mod.rhs(ts[2], ys[2], p))
+    many = mod.rhs_many(ts, ys, p)
+    for i in range(5):
+        np.testing.assert_array_equal(many[i], mod.rhs(ts[i], ys[i], p))
+    buf = np.empty_like(ys)
+    assert mod.rhs_many(ts, ys, p, buf) is buf
+    jv = np.empty(mod.NNZ)
+    assert mod.jac_values(0.0, ys[0], p, jv) is jv
+    np.testing.assert_array_equal(jv, mod.jac_values(0.0, ys[0], p))
+    dense = np.empty((m.n_states, m.n_states))
+    assert mod.jac(0.0, ys[0], p, dense) is dense
+    np.testing.assert_array_equal(dense, mod.jac(0.0, ys[0], p))
+    o = np.empty(mod.N_OUTPUTS)
+    assert mod.outputs(0.0, ys[0], p, o) is o
+    np.testing.assert_array_equal(mod.outputs_many(ts, ys, p)[0], o)
+    np.testing.assert_array_equal(mod.rhs(0.0, ys[0].tolist(), p), mod.rhs(0.0, ys[0], p))
+    np.testing.assert_allclose(mod.rhs(0.0, ys[0].astype(np.float32), p),
+                               mod.rhs(0.0, ys[0].astype(np.float32).astype(float), p))
+    ro = np.empty(m.n_states)
+    ro.flags.writeable = False
+    for bad in (np.empty(m.n_states, np.float32), np.empty(m.n_states + 1),
+                np.empty(2 * m.n_states)[::2], ro, [0.0] * m.n_states):
+        with pytest.raises(ValueError, match="out must be a writable C-contiguous float64"):
+            mod.rhs(0.0, ys[0], p, bad)
+    with pytest.raises(ValueError, match="ys must have shape"):
+        mod.rhs_many(ts, ys[:4], p)
+    with pytest.raises(ValueError, match="p must have shape"):
+        mod.rhs(0.0, ys[0], p[:-1])
+
+
+@pytest.mark.slow
 def test_sparse_and_dense_jacobian_agree(small, rng):
     m, system, p = small
     y = random_state(system, rng)

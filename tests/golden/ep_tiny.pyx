@@ -9,6 +9,9 @@
 import numpy as np
 from scipy.sparse import csc_matrix
 
+cimport numpy as cnp
+cnp.import_array()
+
 cdef extern from "ep_tiny.h":
     void ep_rhs(double t, const double *y, const double *p, double *dy) nogil
     void ep_jac(double t, const double *y, const double *p, double *jv) nogil
@@ -51,32 +54,105 @@ cdef const double[::1] _contiguous(object a, Py_ssize_t n, str name):
     return arr
 
 
-def rhs(double t, y, p):
-    """dy/dt at (t, y) for parameters p; y may be any 1-D float view."""
-    cdef const double[::1] yv = _contiguous(y, N_STATES, "y")
-    cdef const double[::1] pv = _contiguous(p, N_PARAMS, "p")
-    out = np.empty(N_STATES)
-    cdef double[::1] ov = out
+# The per-call entry points below take their inputs without a copy when they already
+# are C-contiguous float64 arrays of the right shape (checked in C: type, dtype, flags,
+# shape), copy anything else once, and write into ``out`` when it is given (a writable
+# C-contiguous float64 array of the result's shape), else into a new array.
+
+cdef tuple _shape(int ndim, Py_ssize_t n0, Py_ssize_t n1):
+    if ndim == 1:
+        return (n0,)
+    return (n0, n1)
+
+
+cdef inline cnp.ndarray _arg(object a, int ndim, Py_ssize_t n0, Py_ssize_t n1, str name):
+    cdef cnp.ndarray arr
+    if cnp.PyArray_Check(a):
+        arr = <cnp.ndarray> a
+        if (cnp.PyArray_TYPE(arr) == cnp.NPY_DOUBLE and cnp.PyArray_NDIM(arr) == ndim
+                and cnp.PyArray_IS_C_CONTIGUOUS(arr) and cnp.PyArray_DIM(arr, 0) == n0
+                and (ndim == 1 or cnp.PyArray_DIM(arr, 1) == n1)):
+            return arr
+    arr = np.ascontiguousarray(a, dtype=np.float64)
+    shape = _shape(ndim, n0, n1)
+    if arr.ndim != ndim or arr.shape[0] != n0 or (ndim == 2 and arr.shape[1] != n1):
+        raise ValueError(f"{name} must have shape {shape}, got {np.shape(a)}")
+    return arr
+
+
+cdef inline cnp.ndarray _out(object out, int ndim, Py_ssize_t n0, Py_ssize_t n1, str name):
+    cdef cnp.npy_intp dims[2]
+    cdef cnp.ndarray arr
+    dims[0] = n0
+    dims[1] = n1
+    if out is None:
+        return cnp.PyArray_EMPTY(ndim, dims, cnp.NPY_DOUBLE, 0)
+    if cnp.PyArray_Check(out):
+        arr = <cnp.ndarray> out
+        if (cnp.PyArray_TYPE(arr) == cnp.NPY_DOUBLE and cnp.PyArray_NDIM(arr) == ndim
+                and cnp.PyArray_IS_C_CONTIGUOUS(arr) and cnp.PyArray_ISWRITEABLE(arr)
+                and cnp.PyArray_DIM(arr, 0) == n0 and (ndim == 1 or cnp.PyArray_DIM(arr, 1) == n1)):
+            return arr
+    shape = _shape(ndim, n0, n1)
+    raise ValueError(f"{name} must be a writable C-contiguous float64 array of shape {shape}, "
+                     f"got {type(out).__name__} {getattr(out, 'dtype', '')} {np.shape(out)}")
+
+
+cdef inline double* _ptr(cnp.ndarray a):
+    return <double*> cnp.PyArray_DATA(a)
+
+
+def rhs(double t, y, p, out=None):
+    """dy/dt at (t, y) for parameters p, shape (N_STATES,); written into ``out`` if given."""
+    cdef cnp.ndarray ya = _arg(y, 1, N_STATES, 0, "y")
+    cdef cnp.ndarray pa = _arg(p, 1, N_PARAMS, 0, "p")
+    cdef cnp.ndarray oa = _out(out, 1, N_STATES, 0, "out")
+    cdef double *yp = _ptr(ya)
+    cdef double *pp = _ptr(pa)
+    cdef double *op = _ptr(oa)
     with nogil:
-        ep_rhs(t, &yv[0], &pv[0], &ov[0])
-    return out
+        ep_rhs(t, yp, pp, op)
+    return oa
 
 
-def jac_values(double t, y, p):
-    """Nonzero Jacobian values in the order of JAC_INDICES / JAC_INDPTR (CSC)."""
-    cdef const double[::1] yv = _contiguous(y, N_STATES, "y")
-    cdef const double[::1] pv = _contiguous(p, N_PARAMS, "p")
-    out = np.empty(max(NNZ, 1))
-    cdef double[::1] ov = out
+def rhs_many(ts, ys, p, out=None):
+    """dy/dt at many states: ts (m,), ys (m, N_STATES) -> (m, N_STATES)."""
+    cdef cnp.ndarray ta = _arg(ts, 1, np.size(ts), 0, "ts")
+    cdef Py_ssize_t i, m = ta.shape[0]
+    cdef cnp.ndarray ya = _arg(ys, 2, m, N_STATES, "ys")
+    cdef cnp.ndarray pa = _arg(p, 1, N_PARAMS, 0, "p")
+    cdef cnp.ndarray oa = _out(out, 2, m, N_STATES, "out")
+    cdef double *tp = _ptr(ta)
+    cdef double *yp = _ptr(ya)
+    cdef double *pp = _ptr(pa)
+    cdef double *op = _ptr(oa)
     with nogil:
-        ep_jac(t, &yv[0], &pv[0], &ov[0])
-    return out[:NNZ]
+        for i in range(m):
+            ep_rhs(tp[i], yp + i * 8, pp, op + i * 8)
+    return oa
 
 
-def jac(double t, y, p):
-    """Dense Jacobian df/dy, shape (N_STATES, N_STATES)."""
+def jac_values(double t, y, p, out=None):
+    """Nonzero Jacobian values in the order of JAC_INDICES / JAC_INDPTR (CSC), shape (NNZ,)."""
+    cdef cnp.ndarray ya = _arg(y, 1, N_STATES, 0, "y")
+    cdef cnp.ndarray pa = _arg(p, 1, N_PARAMS, 0, "p")
+    cdef cnp.ndarray oa = _out(out, 1, NNZ, 0, "out")
+    cdef double *yp = _ptr(ya)
+    cdef double *pp = _ptr(pa)
+    cdef double *op = _ptr(oa)
+    with nogil:
+        ep_jac(t, yp, pp, op)
+    return oa
+
+
+def jac(double t, y, p, out=None):
+    """Dense Jacobian df/dy, shape (N_STATES, N_STATES); ``out`` is filled if given."""
     vals = jac_values(t, y, p)
-    out = np.zeros((N_STATES, N_STATES))
+    if out is None:
+        out = np.zeros((N_STATES, N_STATES))
+    else:
+        _out(out, 2, N_STATES, N_STATES, "out")
+        out.fill(0.0)
     out[_JAC_ROWS, _JAC_COLS] = vals
     return out
 
@@ -87,46 +163,49 @@ def jac_sparse(double t, y, p):
                       shape=(N_STATES, N_STATES))
 
 
-def outputs(double t, y, p):
+def outputs(double t, y, p, out=None):
     """Output signals at one state (see OUTPUT_NAMES in the variant's meta.json)."""
-    cdef const double[::1] yv = _contiguous(y, N_STATES, "y")
-    cdef const double[::1] pv = _contiguous(p, N_PARAMS, "p")
-    out = np.empty(max(N_OUTPUTS, 1))
-    cdef double[::1] ov = out
+    cdef cnp.ndarray ya = _arg(y, 1, N_STATES, 0, "y")
+    cdef cnp.ndarray pa = _arg(p, 1, N_PARAMS, 0, "p")
+    cdef cnp.ndarray oa = _out(out, 1, N_OUTPUTS, 0, "out")
+    cdef double *yp = _ptr(ya)
+    cdef double *pp = _ptr(pa)
+    cdef double *op = _ptr(oa)
     with nogil:
-        ep_outputs(t, &yv[0], &pv[0], &ov[0])
-    return out[:N_OUTPUTS]
+        ep_outputs(t, yp, pp, op)
+    return oa
 
 
-def outputs_many(ts, ys, p):
+def outputs_many(ts, ys, p, out=None):
     """Output signals at many samples: ts (m,), ys (m, N_STATES) -> (m, N_OUTPUTS)."""
-    tarr = np.ascontiguousarray(ts, dtype=np.float64)
-    yarr = np.ascontiguousarray(ys, dtype=np.float64)
-    if yarr.ndim != 2 or yarr.shape[1] != N_STATES or yarr.shape[0] != tarr.shape[0]:
-        raise ValueError(f"ys must have shape ({tarr.shape[0]}, {N_STATES}), got {yarr.shape}")
-    cdef const double[::1] pv = _contiguous(p, N_PARAMS, "p")
-    cdef const double[::1] tv = tarr
-    cdef const double[:, ::1] yv = yarr
-    out = np.empty((yarr.shape[0], max(N_OUTPUTS, 1)))
-    cdef double[:, ::1] ov = out
-    cdef Py_ssize_t i, m = yarr.shape[0]
+    cdef cnp.ndarray ta = _arg(ts, 1, np.size(ts), 0, "ts")
+    cdef Py_ssize_t i, m = ta.shape[0]
+    cdef cnp.ndarray ya = _arg(ys, 2, m, N_STATES, "ys")
+    cdef cnp.ndarray pa = _arg(p, 1, N_PARAMS, 0, "p")
+    cdef cnp.ndarray oa = _out(out, 2, m, N_OUTPUTS, "out")
+    cdef double *tp = _ptr(ta)
+    cdef double *yp = _ptr(ya)
+    cdef double *pp = _ptr(pa)
+    cdef double *op = _ptr(oa)
     with nogil:
         for i in range(m):
-            ep_outputs(tv[i], &yv[i, 0], &pv[0], &ov[i, 0])
-    return out[:, :N_OUTPUTS]
+            ep_outputs(tp[i], yp + i * 8, pp, op + i * 9)
+    return oa
 
 
 def rhs_repeat(double t, y, p, long count):
     """Evaluate the rhs ``count`` times in C (to time one call without Python overhead)."""
-    cdef const double[::1] yv = _contiguous(y, N_STATES, "y")
-    cdef const double[::1] pv = _contiguous(p, N_PARAMS, "p")
-    out = np.empty(N_STATES)
-    cdef double[::1] ov = out
+    cdef cnp.ndarray ya = _arg(y, 1, N_STATES, 0, "y")
+    cdef cnp.ndarray pa = _arg(p, 1, N_PARAMS, 0, "p")
+    cdef cnp.ndarray oa = _out(None, 1, N_STATES, 0, "out")
     cdef long i
+    cdef double *yp = _ptr(ya)
+    cdef double *pp = _ptr(pa)
+    cdef double *op = _ptr(oa)
     with nogil:
         for i in range(count):
-            ep_rhs(t, &yv[0], &pv[0], &ov[0])
-    return out
+            ep_rhs(t, yp, pp, op)
+    return oa
 
 
 #: compiled integration methods (codegen/templates/rk.h)
