@@ -44,21 +44,7 @@ def _closed_form(expr):
     def pos(d):
         return (d + sp.Abs(d)) / 2
 
-    def wrap(u):
-        return u - 2 * sp.pi * sp.floor(u / (2 * sp.pi))
-
-    def spall(u, w, tap, deriv=False):
-        x = wrap(u) / w
-        half = tap / 2
-        if deriv:
-            rise = sp.pi / (2 * half * w) * sp.sin(sp.pi * x / half)
-            fall = -sp.pi / (2 * half * w) * sp.sin(sp.pi * (1 - x) / half)
-            flat = sp.Integer(0)
-        else:
-            rise = (1 - sp.cos(sp.pi * x / half)) / 2
-            fall = (1 - sp.cos(sp.pi * (1 - x) / half)) / 2
-            flat = sp.Integer(1)
-        return sp.Piecewise((0, x > 1), (rise, x < half), (fall, x > 1 - half), (flat, True))
+    from bench_peers import spall_closed_form as spall
 
     return expr.replace(Hertz15, lambda d: pos(d) ** sp.Rational(3, 2)) \
         .replace(Hertz15D, lambda d: sp.sqrt(pos(d))) \

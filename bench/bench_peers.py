@@ -48,6 +48,22 @@ def best(fn, number, repeat=5):
 HZ15, HZ15D = sp.Function("HZ15"), sp.Function("HZ15D")
 
 
+def spall_closed_form(u, w, tap, deriv=False):
+    """The Tukey spall profile of ``epicycle.model.symbols.Spall`` (or its derivative) as a
+    sympy Piecewise of the wrapped angle (for the peers, which cannot call ``ep_spall``)."""
+    x = (u - 2 * sp.pi * sp.floor(u / (2 * sp.pi))) / w
+    half = tap / 2
+    if deriv:
+        rise = sp.pi / (2 * half * w) * sp.sin(sp.pi * x / half)
+        fall = -sp.pi / (2 * half * w) * sp.sin(sp.pi * (1 - x) / half)
+        flat = sp.Integer(0)
+    else:
+        rise = (1 - sp.cos(sp.pi * x / half)) / 2
+        fall = (1 - sp.cos(sp.pi * (1 - x) / half)) / 2
+        flat = sp.Integer(1)
+    return sp.Piecewise((0, x > 1), (rise, x < half), (fall, x > 1 - half), (flat, True))
+
+
 def closed_form(expr):
     """Named functions -> closed forms every peer compiles (as a symengine expression).
 
@@ -59,21 +75,7 @@ def closed_form(expr):
     """
     from epicycle.model.symbols import Hertz15, Hertz15D, Spall, SpallD
 
-    def wrap(u):
-        return u - 2 * sp.pi * sp.floor(u / (2 * sp.pi))
-
-    def spall(u, w, tap, deriv=False):
-        x = wrap(u) / w
-        half = tap / 2
-        if deriv:
-            rise = sp.pi / (2 * half * w) * sp.sin(sp.pi * x / half)
-            fall = -sp.pi / (2 * half * w) * sp.sin(sp.pi * (1 - x) / half)
-            flat = sp.Integer(0)
-        else:
-            rise = (1 - sp.cos(sp.pi * x / half)) / 2
-            fall = (1 - sp.cos(sp.pi * (1 - x) / half)) / 2
-            flat = sp.Integer(1)
-        return sp.Piecewise((0, x > 1), (rise, x < half), (fall, x > 1 - half), (flat, True))
+    spall = spall_closed_form
 
     e = se.sympify(expr.replace(Hertz15, HZ15).replace(Hertz15D, HZ15D)
                    .replace(Spall, lambda u, w, tap: spall(u, w, tap))
