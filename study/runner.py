@@ -6,13 +6,16 @@
 * The generated code is built once, in the client, before any task starts; a worker
   that does not find it (a remote cluster without the shared folder) builds it itself,
   and concurrent builds cannot collide (the variant folder appears by an atomic rename).
-* Each task writes one HDF5 file atomically (temporary file, then rename) and returns
-  a small record; the manifest (``manifest.json``) is rewritten atomically after every
-  completion.  A result whose file exists, is complete, carries the scenario's
-  content hash and whose every dataset matches its checksum is skipped, so an
-  interrupted study resumes where it stopped; any other file there is recomputed and
-  the manifest says why (``recomputed``).  The manifest is rebuilt from the files
-  when it is missing, unreadable or behind them.
+* Each task simulates into the worker's own temporary folder and returns the result
+  file's bytes with their SHA-256; the client writes them atomically into the output
+  folder (temporary file, verified: bytes, dataset checksums, scenario hash; then
+  rename), so no worker writes into a client path it may not see, and rewrites the
+  manifest (``manifest.json``) atomically after every landed file.  A result whose
+  file exists, is complete, carries the scenario's content hash and whose every
+  dataset matches its checksum is skipped, so an interrupted study resumes where it
+  stopped; any other file there is recomputed and the manifest says why
+  (``recomputed``).  The manifest is rebuilt from the files when it is missing,
+  unreadable or behind them.
 * A worker that dies mid-task has its task rescheduled by the scheduler (Dask's
   ``allowed-failures``), and an exception is retried (``retries``); a task is idempotent
   (same file, same content), so nothing is lost or duplicated.
@@ -27,6 +30,11 @@ from pathlib import Path
 
 from epicycle.simulation import scenario as scn
 
+WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
+"""Dask settings of the study's cluster: the statistical profiler samples every worker
+thread's stack every 10 ms under the GIL, which the Python parts of a simulation (the
+recording of every chunk) pay for (bench/bench_scheduler.py measures it)."""
+
 
 def result_problem(path: Path, content_hash: str) -> str | None:
     """Why ``path`` is not a complete, undamaged result of the scenario, or None."""
@@ -40,21 +48,50 @@ def result_is_valid(path: Path, content_hash: str) -> bool:
     return result_problem(path, content_hash) is None
 
 
-def run_task(sid: str, data: dict, out_dir: str, content_hash: str) -> dict:
-    """One scenario (runs on a worker).  Idempotent: returns early on a valid result."""
+def run_task(sid: str, data: dict, content_hash: str) -> dict:
+    """One scenario, on a worker: simulate into the worker's own temporary folder and
+    return the result file's bytes with their SHA-256 (the client writes them; no worker
+    writes into a client path it may not see)."""
+    import hashlib
+    import shutil
+    import socket
+    import tempfile
+
     from epicycle.simulation.run import simulate
 
-    path = Path(out_dir) / f"{sid}.h5"
-    if result_is_valid(path, content_hash):
-        return {"id": sid, "status": "complete", "file": path.name, "hash": content_hash,
-                "skipped": True, "pid": os.getpid()}
     sc = scn.from_dict(data, f"study:{sid}")
     if sc.content_hash != content_hash:
         raise RuntimeError(f"{sid}: scenario hash changed in transit")
     t0 = time.perf_counter()
-    simulate(sc, path, progress=False, force=True)  # a damaged or stale file is redone
-    return {"id": sid, "status": "complete", "file": path.name, "hash": content_hash,
-            "skipped": False, "wall_s": time.perf_counter() - t0, "pid": os.getpid()}
+    tmp = Path(tempfile.mkdtemp(prefix=f"epicycle-{sid}-"))
+    try:
+        path = simulate(sc, tmp / f"{sid}.h5", progress=False)
+        blob = path.read_bytes()
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return {"id": sid, "status": "complete", "hash": content_hash, "bytes": blob,
+            "sha256": hashlib.sha256(blob).hexdigest(), "wall_s": time.perf_counter() - t0,
+            "pid": os.getpid(), "host": socket.gethostname()}
+
+
+def land_result(out_dir: Path, rec: dict) -> Path:
+    """Write a task's result bytes into ``out_dir`` atomically and verify them: the bytes'
+    SHA-256 as sent, then the result's own dataset checksums and scenario hash."""
+    import hashlib
+    path = out_dir / f"{rec['id']}.h5"
+    if hashlib.sha256(rec["bytes"]).hexdigest() != rec["sha256"]:
+        raise RuntimeError(f"{rec['id']}: result bytes changed in transit")
+    tmp = out_dir / f".{path.name}.tmp-{os.getpid()}"
+    try:
+        tmp.write_bytes(rec["bytes"])
+        problem = result_problem(tmp, rec["hash"])
+        if problem is not None:
+            raise RuntimeError(f"{rec['id']}: the result that arrived is {problem}")
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path
 
 
 def read_manifest(path: Path) -> dict:
@@ -96,6 +133,7 @@ def run_study(scenarios, out_dir, *, workers: int = 2, scheduler: str | None = N
     on_result : callable, optional
         Called with each task record as it completes (tests use it to kill a worker).
     """
+    import dask
     from distributed import Client, LocalCluster, as_completed
 
     out_dir = Path(out_dir)
@@ -129,12 +167,13 @@ def run_study(scenarios, out_dir, *, workers: int = 2, scheduler: str | None = N
         # one thread per worker process, and single-threaded BLAS inside it, so that N
         # workers use N cores without oversubscription
         one = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=40, env=one)
+        with dask.config.set(WORKER_CONFIG):
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, silence_logs=40, env=one)
         client = Client(cluster)
     bar = None
     try:
-        futures = {client.submit(run_task, sid, sc.data, str(out_dir), sc.content_hash,
+        futures = {client.submit(run_task, sid, sc.data, sc.content_hash,
                                  key=f"epicycle-{sid}-{sc.content_hash[:12]}", retries=retries,
                                  pure=False): sid for sid, sc in todo}
         if progress:
@@ -145,7 +184,11 @@ def run_study(scenarios, out_dir, *, workers: int = 2, scheduler: str | None = N
             sid = futures[fut]
             try:
                 rec = fut.result()
-                manifest[sid].update(status="complete", wall_s=rec.get("wall_s"))
+                fut.release()   # the bytes are not kept on the cluster once landed
+                land_result(out_dir, rec)
+                manifest[sid].update(status="complete", wall_s=rec.get("wall_s"),
+                                     sha256=rec["sha256"], worker=f"{rec['host']}:{rec['pid']}")
+                rec = {k: v for k, v in rec.items() if k != "bytes"}
             except Exception as exc:  # noqa: BLE001 - a failed scenario is recorded, not fatal
                 manifest[sid].update(status="failed", message=str(exc)[:2000])
                 rec = {"id": sid, "status": "failed", "message": str(exc)}
