@@ -338,6 +338,32 @@ def _cases():
     for args, needle in [(["--planets", "0"], "planets"), (["--balls", "1"], "balls"),
                          (["--fault", "bogus:1"], "bogus"), (["--planets", "two"], "--planets")]:
         out.append((f"build-{' '.join(args)}", None, ["build", *args], needle))
+    # sweep: the sweep file's rules and every point's scenario rules, before any work
+    sw = '[sweep]\nbase = "default"\n[axes]\n'
+    for name, text, needle in [
+            ("no-axes", '[sweep]\nbase = "default"\n', "[axes]"),
+            ("no-base", '[axes]\n"operating.load_torque" = [1.0]\n', "sweep.base"),
+            ("base-missing", '[sweep]\nbase = "none.toml"\n[axes]\n"operating.load_torque" = [1.0]\n',
+             "none.toml"),
+            ("mode", '[sweep]\nbase = "default"\nmode = "cross"\n[axes]\n'
+             '"operating.load_torque" = [1.0]\n', "sweep.mode"),
+            ("zip-lengths", '[sweep]\nbase = "default"\nmode = "zip"\n[axes]\n'
+             '"operating.load_torque" = [1.0, 2.0]\n"operating.outer_race_speed" = [50.0]\n', "zip"),
+            ("axis-path", sw + '"operating/load" = [1.0]\n', "operating/load"),
+            ("axis-empty", sw + '"operating.load_torque" = []\n', "non-empty"),
+            ("axis-scalar", sw + '"operating.load_torque" = 3.0\n', "non-empty"),
+            ("point-value", sw + '"operating.outer_race_speed" = [50.0, -1.0]\n', "point 1"),
+            ("point-key", sw + '"operating.outer_race_sped" = [50.0]\n', "outer_race_sped"),
+            ("fault-index", sw + '"faults[0].depth" = [1e-5]\n', "faults"),
+            ("metric", '[sweep]\nbase = "default"\nmetric = "loudness"\n[axes]\n'
+             '"operating.load_torque" = [1.0]\n', "sweep.metric"),
+            ("unknown-key", '[sweep]\nbase = "default"\nbse = 1\n[axes]\n'
+             '"operating.load_torque" = [1.0]\n', "sweep.bse"),
+            ("section", sw + '"operating.load_torque" = [1.0]\n[extra]\n', "extra")]:
+        out.append((f"sweep-{name}", ("config", text), ["sweep", "{config}", "-o", "{dir}/o"],
+                    needle))
+    out.append(("sweep-workers", ("config", sw + '"operating.load_torque" = [1.0]\n'),
+                ["sweep", "{config}", "--workers", "0"], "--workers"))
     # study
     for args, needle in [(["--duration", "0.007"], "--duration"),
                          (["--duration", "-1"], "--duration"), (["--duration", "nan"], "--duration"),

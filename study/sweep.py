@@ -1,0 +1,262 @@
+"""Parameter sweeps: ``epicycle sweep SWEEP.toml [--scheduler ADDRESS] [--workers N] [-o DIR]``.
+
+A sweep file (TOML, parsed, never evaluated)::
+
+    [sweep]
+    name = "speed-depth"
+    base = "outer.toml"        # a scenario file (relative to the sweep file), or a
+                               # name in scenarios/ ("default")
+    mode = "product"           # every combination of the axes, or "zip" (same lengths)
+    metric = "bpfo_c_db"       # the table column the plot shows (default: first line)
+
+    [axes]                     # dotted scenario keys: section.key or faults[i].key
+    "operating.outer_race_speed" = [40.0, 70.0, 100.0]
+    "faults[0].depth" = [5e-6, 10e-6, 20e-6]
+
+Every point is a scenario (the base with the axes' values), validated before any work
+with the scenario rules (a bad value is named with its point and axis), with a stable
+id (``p<index>-<content hash>``).  The points run as the study's tasks
+(:func:`study.runner.run_study`: resumable, results travel back to the client, tqdm
+bar).  Then ``DIR/sweep.csv`` holds one row per point: the axes' values, the status,
+the characteristic lines of the carrier IAS's squared envelope spectrum at f_o^c,
+f_cg^c, BPFO^c, BPFI^c, 2 f_b^c from the result's own kinematics (each line's amplitude,
+``<line>_amp``, and its height over the median of +/- 50 bins, ``<line>_db``) and the
+diagnosis (``epicycle diagnose --gearbox`` of the point: each fault family's score and
+whether it is present); ``DIR/sweep.png`` plots the metric over one axis (a line) or
+two (a map).
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import json
+import math
+import re
+from pathlib import Path
+
+from epicycle.simulation import scenario as scn
+
+LINES = ("f_o_c", "f_cg_c", "bpfo_c", "bpfi_c", "bsf2_c")
+"""Characteristic lines of the table (keys of the result's ``frequencies``)."""
+
+MAX_POINTS = 100_000
+_PATH = re.compile(r"^(?:(faults|sensors)\[(\d+)\]|([a-z_]+))\.([a-z_0-9]+)$")
+
+
+class SweepError(ValueError):
+    """A sweep file that breaks a rule; the message names the key, the value and the rule."""
+
+
+def _apply(data: dict, path: str, value):
+    m = _PATH.match(path)
+    table, index, section, key = m.groups()
+    if section is not None:
+        data.setdefault(section, {})[key] = value
+        return
+    items = data.get(table, [])
+    if int(index) >= len(items):
+        raise SweepError(f"axes.{path!r}: the base has {len(items)} [[{table}]] entries")
+    items[int(index)][key] = value
+
+
+def load_sweep(path) -> tuple[dict, list]:
+    """Read and validate a sweep file; ``(spec, [(description, Scenario), ...])``."""
+    path = Path(path)
+    data = scn.read_toml(path, what="sweep file", error=SweepError)
+    unknown = set(data) - {"sweep", "axes"}
+    if unknown:
+        raise SweepError(f"{path}: unknown section(s) {sorted(unknown)} (allowed: sweep, axes)")
+    sw, axes = data.get("sweep", {}), data.get("axes", {})
+    for k in sw:
+        if k not in ("name", "base", "mode", "metric"):
+            raise SweepError(f"{path}: sweep.{k}: unknown key (allowed: base, metric, mode, name)")
+    name = sw.get("name", path.stem)
+    if not isinstance(name, str) or not name.replace("-", "_").isidentifier():
+        raise SweepError(f"{path}: sweep.name = {name!r} must be an identifier")
+    mode = sw.get("mode", "product")
+    if mode not in ("product", "zip"):
+        raise SweepError(f"{path}: sweep.mode = {mode!r} must be 'product' or 'zip'")
+    base = sw.get("base")
+    if not isinstance(base, str) or not base:
+        raise SweepError(f"{path}: sweep.base must name a scenario file (or a scenarios/ name)")
+    base_path = (path.parent / base) if base.endswith(".toml") else scn.SCENARIO_DIR / f"{base}.toml"
+    try:
+        base_sc = scn.load(base_path)
+    except scn.ScenarioError as exc:
+        raise SweepError(f"{path}: sweep.base: {exc}") from None
+    if not isinstance(axes, dict) or not axes:
+        raise SweepError(f"{path}: [axes] must give at least one axis, e.g. "
+                         '"operating.outer_race_speed" = [40.0, 70.0]')
+    for k, vals in axes.items():
+        if not _PATH.match(k):
+            raise SweepError(f"{path}: axes.{k!r}: not a scenario key (section.key or "
+                             "faults[i].key)")
+        if not isinstance(vals, list) or not vals:
+            raise SweepError(f"{path}: axes.{k!r} = {vals!r} must be a non-empty list of values")
+    names = list(axes)
+    if mode == "zip":
+        sizes = {k: len(v) for k, v in axes.items()}
+        if len(set(sizes.values())) != 1:
+            raise SweepError(f"{path}: mode = 'zip' needs axes of one length, got {sizes}")
+        combos = list(zip(*axes.values()))
+    else:
+        n = math.prod(len(v) for v in axes.values())
+        if n > MAX_POINTS:
+            raise SweepError(f"{path}: {n} points; at most {MAX_POINTS}")
+        combos = list(itertools.product(*axes.values()))
+    metric = sw.get("metric", f"{LINES[2]}_db")
+    columns = [f"{ln}_{q}" for q in ("amp", "db") for ln in LINES]
+    if not isinstance(metric, str) or not (metric in columns or metric.startswith(("score_",
+                                                                                "present_"))):
+        raise SweepError(f"{path}: sweep.metric = {metric!r} must be one of {columns} or "
+                         "score_<fault>")
+    points = []
+    for i, combo in enumerate(combos):
+        d = json.loads(json.dumps(base_sc.data))
+        for k, v in zip(names, combo):
+            _apply(d, k, v)
+        try:
+            where = ", ".join(f"{k} = {v!r}" for k, v in zip(names, combo))
+            sc = scn.from_dict(d, f"{path} point {i} ({where})")
+        except scn.ScenarioError as exc:
+            raise SweepError(str(exc)) from None
+        pid = f"p{i:05d}-{sc.content_hash[:8]}"
+        points.append(({"id": pid, "group": "sweep", "values": dict(zip(names, combo))}, sc))
+    return {"name": name, "mode": mode, "metric": metric, "axes": names,
+            "source": str(path)}, points
+
+
+def line_heights(path) -> dict:
+    """Each characteristic line in the carrier IAS's squared envelope spectrum
+    (Blackman-Harris line spectrum, largest value within +/- 1 bin): its amplitude
+    (``<line>_amp``, (rad/s)^2) and its height over the median of +/- 50 bins
+    (``<line>_db``, the diagnosis' standing measure)."""
+    import numpy as np
+
+    from epicycle.dsp.envelope import envelope
+    from epicycle.dsp.peaks import amplitude_at, line_spectrum
+    from epicycle.simulation.output import read_attrs, read_signal
+    a = read_attrs(path)
+    _, x = read_signal(path, "carrier_speed")
+    env = envelope(x - np.mean(x)) ** 2
+    spec = line_spectrum(env, fs=float(a["fs"]), band=(1.0, 0.45 * float(a["fs"])))
+    f, amp = spec.frequencies, spec.amplitude
+    df = f[1] - f[0]
+    out = {}
+    for ln in LINES:
+        fr = float(a["frequencies"][ln])
+        j = int(round(fr / df))
+        floor = float(np.median(amp[max(j - 50, 1):j + 51]))
+        peak = float(amplitude_at(f, amp, [fr])[0])
+        out[f"{ln}_amp"] = peak
+        out[f"{ln}_db"] = round(20 * math.log10(peak / floor), 2) if floor > 0 else float("nan")
+    return out
+
+
+def analyse(spec: dict, points: list, results: Path, manifest: dict, out: Path) -> Path:
+    """Write ``out/sweep.csv`` (one row per point) and the metric plot; return the CSV."""
+    from epicycle.dsp.cli import diagnose
+    rows = []
+    faults = []
+    gear_dir = out / "points"
+    gear_dir.mkdir(parents=True, exist_ok=True)
+    for d, sc in points:
+        row = {"id": d["id"], **{k: v for k, v in d["values"].items()},
+               "status": manifest.get(d["id"], {}).get("status", "missing")}
+        if row["status"] == "complete":
+            path = results / f"{d['id']}.h5"
+            row.update(line_heights(path))
+            gearbox = gear_dir / f"{d['id']}.toml"
+            gearbox.write_text(sc.to_toml())
+            r = diagnose(path, channel="carrier_speed", gearbox=gearbox)
+            for x in r["ranking"]:
+                if x["fault"] not in faults:
+                    faults.append(x["fault"])
+                row[f"score_{x['fault']}"] = x["score"]
+                row[f"present_{x['fault']}"] = x["present"]
+        rows.append(row)
+    cols = ["id", *spec["axes"], "status", *[f"{ln}_amp" for ln in LINES],
+            *[f"{ln}_db" for ln in LINES],
+            *[f"score_{f}" for f in faults], *[f"present_{f}" for f in faults]]
+    csv_path = out / "sweep.csv"
+    tmp = out / ".sweep.csv.tmp"
+    with tmp.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=cols)
+        w.writeheader()
+        for row in rows:
+            w.writerow({c: row.get(c, "") for c in cols})
+    tmp.replace(csv_path)
+    plot(spec, rows, out / "sweep.png")
+    return csv_path
+
+
+def plot(spec: dict, rows: list, path: Path) -> Path:
+    """The metric over one axis (line) or two (map); other axes: one line per value."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+    metric, axes = spec["metric"], spec["axes"]
+    ok = [r for r in rows if r.get(metric, "") != ""]
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    if len(axes) >= 2 and spec["mode"] == "product":
+        xs = sorted({r[axes[0]] for r in ok})
+        ys = sorted({r[axes[1]] for r in ok})
+        grid = np.full((len(ys), len(xs)), np.nan)
+        for r in ok:
+            grid[ys.index(r[axes[1]]), xs.index(r[axes[0]])] = float(r[metric])
+        im = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
+        ax.set_xticks(range(len(xs)), [f"{v:g}" for v in xs])
+        ax.set_yticks(range(len(ys)), [f"{v:g}" for v in ys])
+        ax.set_xlabel(axes[0])
+        ax.set_ylabel(axes[1])
+        fig.colorbar(im, ax=ax, label=metric)
+        for (i, j), v in np.ndenumerate(grid):
+            if np.isfinite(v):
+                ax.text(j, i, f"{v:.1f}", ha="center", va="center", color="w", fontsize=8)
+    else:
+        xs = [r[axes[0]] for r in ok]
+        ax.plot(xs, [float(r[metric]) for r in ok], "o-")
+        ax.set_xlabel(axes[0])
+        ax.set_ylabel(metric)
+        ax.grid(alpha=0.3)
+    ax.set_title(f"sweep {spec['name']}: {metric}")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def cmd_sweep(args) -> int:
+    from epicycle.files import check_output_folder
+
+    from .runner import run_study
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers {args.workers} must be >= 1")
+    check_output_folder(args.output, flag="-o")
+    if args.scheduler:
+        from .cli import check_scheduler
+        check_scheduler(args.scheduler)
+    spec, points = load_sweep(args.sweep)
+    out = Path(args.output)
+    results = out / "results"
+    manifest = run_study(points, results, workers=args.workers, scheduler=args.scheduler,
+                         progress=not args.quiet)
+    csv_path = analyse(spec, points, results, manifest, out)
+    failed = [k for k, v in manifest.items() if v["status"] != "complete"]
+    print(f"sweep {spec['name']}: {len(points) - len(failed)}/{len(points)} points complete; "
+          f"table {csv_path}, plot {out / 'sweep.png'}")
+    for k in failed:
+        print(f"  failed: {k}: {manifest[k].get('message', manifest[k]['status'])}")
+    return 1 if failed else 0
+
+
+def register(sub):
+    p = sub.add_parser("sweep", help="a parameter sweep over a base scenario (SWEEP.toml)")
+    p.add_argument("sweep", help="sweep file (TOML: [sweep] base, mode, metric; [axes])")
+    p.add_argument("--workers", type=int, default=2, help="LocalCluster worker processes")
+    p.add_argument("--scheduler", help="address of an existing Dask scheduler")
+    p.add_argument("-o", "--output", default="sweep", help="output folder")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=cmd_sweep)
