@@ -3,9 +3,12 @@
 * Default: a :class:`distributed.LocalCluster` on this machine (``workers`` processes,
   one thread each); ``scheduler="tcp://host:port"`` runs the same tasks on an existing
   cluster unchanged.
-* The generated code is built once, in the client, before any task starts; a worker
-  that does not find it (a remote cluster without the shared folder) builds it itself,
-  and concurrent builds cannot collide (the variant folder appears by an atomic rename).
+* The generated code is built once, in the client, before any task starts; on a cluster
+  given by ``scheduler`` it is shipped to every worker (:class:`ShipVariants`, a worker
+  plugin: the compiled module and its metadata by content-hashed name, unpacked into
+  the worker's own generated folder); a worker that still lacks it (another platform)
+  builds it itself, and concurrent builds cannot collide (the variant folder appears by
+  an atomic rename).
 * Each task simulates into the worker's own temporary folder and returns the result
   file's bytes with their SHA-256; the client writes them atomically into the output
   folder (temporary file, verified: bytes, dataset checksums, scenario hash; then
@@ -27,6 +30,8 @@ import json
 import os
 import time
 from pathlib import Path
+
+from distributed.diagnostics.plugin import WorkerPlugin
 
 from epicycle.simulation import scenario as scn
 
@@ -111,6 +116,61 @@ def _write_manifest(out_dir: Path, manifest: dict) -> None:
     os.replace(tmp, out_dir / "manifest.json")
 
 
+class ShipVariants(WorkerPlugin):
+    """A Dask worker plugin that gives every worker the client's compiled variants.
+
+    Holds each variant folder's compiled module and metadata (zipped bytes, by module
+    name: the name carries the content hash of every source it was built from); on each
+    worker, present and future, :meth:`setup` unpacks a variant into the worker's own
+    generated folder (``EPICYCLE_GENERATED_DIR`` or the package's ``generated/``) by an
+    atomic rename, unless it is there already or the worker's Python/platform extension
+    suffix differs (then the worker builds the variant itself on first use).
+    """
+
+    name = "epicycle-variants"
+    idempotent = True
+
+    def __init__(self, modules):
+        import io
+        import sysconfig
+        import zipfile
+
+        from epicycle.codegen.cache import generated_dir
+        self.suffix = sysconfig.get_config_var("EXT_SUFFIX")
+        self.blobs = {}
+        for module in modules:
+            folder = generated_dir() / module
+            buf = io.BytesIO()
+            with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
+                for f in sorted(folder.iterdir()):
+                    if f.is_file() and f.suffix not in (".o",):
+                        z.write(f, f.name)
+            self.blobs[module] = buf.getvalue()
+
+    def setup(self, worker=None):
+        import io
+        import shutil
+        import sysconfig
+        import zipfile
+
+        from epicycle.codegen.cache import generated_dir
+        if sysconfig.get_config_var("EXT_SUFFIX") != self.suffix:
+            return
+        root = generated_dir()
+        root.mkdir(parents=True, exist_ok=True)
+        for module, blob in self.blobs.items():
+            if (root / module / "meta.json").exists():
+                continue
+            tmp = root / f".ship-{module}-{os.getpid()}"
+            shutil.rmtree(tmp, ignore_errors=True)
+            with zipfile.ZipFile(io.BytesIO(blob)) as z:
+                z.extractall(tmp)
+            try:
+                os.rename(tmp, root / module)   # atomic, as a build's
+            except OSError:
+                shutil.rmtree(tmp, ignore_errors=True)   # another process was first
+
+
 def prebuild(scenarios) -> list[str]:
     """Build (or load) every variant the scenarios need, once, in this process."""
     from epicycle.codegen.build import get_variant
@@ -140,7 +200,7 @@ def run_study(scenarios, out_dir, *, workers: int = 2, scheduler: str | None = N
     out_dir.mkdir(parents=True, exist_ok=True)
     for _, sc in scenarios:  # validate everything before any work
         prepare_check(sc)
-    prebuild(scenarios)
+    modules = prebuild(scenarios)
     manifest_path = out_dir / "manifest.json"
     manifest = read_manifest(manifest_path)
     todo = []
@@ -173,6 +233,8 @@ def run_study(scenarios, out_dir, *, workers: int = 2, scheduler: str | None = N
         client = Client(cluster)
     bar = None
     try:
+        if scheduler:   # a remote cluster may not see this machine's generated folder
+            client.register_plugin(ShipVariants(modules))
         futures = {client.submit(run_task, sid, sc.data, sc.content_hash,
                                  key=f"epicycle-{sid}-{sc.content_hash[:12]}", retries=retries,
                                  pure=False): sid for sid, sc in todo}

@@ -5,8 +5,8 @@ The test starts ``dask scheduler`` and two ``dask worker`` processes on 127.0.0.
 Each worker runs in its own mount namespace (``unshare -m``) with a tmpfs mounted over
 the client's output folder and over the project's ``generated/`` folder, so it cannot
 write a result where the client would see it, nor load the client's compiled code: it
-uses its own generated folder (``EPICYCLE_GENERATED_DIR``, given a copy of the variant,
-as shipped code would be) and its own temporary folder.  A worker is killed mid-study;
+uses its own generated folder (``EPICYCLE_GENERATED_DIR``, empty: the client ships the
+compiled variant, ``study.runner.ShipVariants``) and its own temporary folder.  A worker is killed mid-study;
 the scheduler reschedules its task.  The test stops exactly the processes it started.
 Skipped where ``unshare`` cannot create a mount namespace (not root).
 """
@@ -58,7 +58,6 @@ def _stop(procs):
 
 
 def test_study_on_a_separate_scheduler_with_isolated_workers(tmp_path):
-    from epicycle.codegen.cache import generated_dir
     from epicycle.study import runner
     from epicycle.study.scenarios import build_scenarios
 
@@ -84,8 +83,6 @@ def test_study_on_a_separate_scheduler_with_isolated_workers(tmp_path):
             home = tmp_path / f"worker{i}"
             gen, tmp = home / "generated", home / "tmp"
             tmp.mkdir(parents=True)
-            for mod in modules:    # the variant, as the client would ship it
-                shutil.copytree(generated_dir() / mod, gen / mod)
             hide = f"mount -t tmpfs none {client_root} && mount -t tmpfs none {ROOT / 'generated'}"
             cmd = ["unshare", "-m", "--propagation", "private", "sh", "-c",
                    f"{hide} && exec {DASK} worker --nworkers 1 --nthreads 1 --no-dashboard "
@@ -128,6 +125,11 @@ def test_study_on_a_separate_scheduler_with_isolated_workers(tmp_path):
             assert not list(home.rglob("*.h5")), list(home.rglob("*.h5"))
         assert killed, "no worker was busy to be killed"
         assert len(left) <= len(killed), left
+        # the workers got the client's compiled variant (shipped), and built nothing
+        for home in workers:
+            for mod in modules:
+                assert (home / "generated" / mod / "meta.json").exists()
+            assert not list((home / "generated").glob(".tmp-*"))
     finally:
         _stop(procs)
         log.close()
