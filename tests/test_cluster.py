@@ -1,5 +1,5 @@
-"""The study on a real Dask cluster: a separately started scheduler, two workers that
-cannot see the client's folders, results travelling back to the client.
+"""The study and a sweep on a real Dask cluster: a separately started scheduler, two
+workers that cannot see the client's folders, results travelling back to the client.
 
 The test starts ``dask scheduler`` and two ``dask worker`` processes on 127.0.0.1.
 Each worker runs in its own mount namespace (``unshare -m``) with a tmpfs mounted over
@@ -125,6 +125,25 @@ def test_study_on_a_separate_scheduler_with_isolated_workers(tmp_path):
             assert not list(home.rglob("*.h5")), list(home.rglob("*.h5"))
         assert killed, "no worker was busy to be killed"
         assert len(left) <= len(killed), left
+        # a small sweep through the same scheduler: its results land in the client's folder
+        import csv
+
+        from epicycle.cli import main
+        (tmp_path / "base.toml").write_text(
+            'base = "default"\n[simulation]\nduration = 0.2\nrun_in = 0.05\n[[faults]]\n'
+            'kind = "outer_spall"\ndepth = 1.0e-5\nwidth = 0.05\n')
+        (tmp_path / "sweep.toml").write_text(
+            '[sweep]\nbase = "base.toml"\nmode = "zip"\n[axes]\n'
+            '"operating.outer_race_speed" = [50.0, 80.0]\n"faults[0].depth" = [5e-6, 1e-5]\n')
+        sweep_out = client_root / "sweep"
+        assert main(["sweep", str(tmp_path / "sweep.toml"), "--scheduler", address, "-o",
+                     str(sweep_out), "--quiet"]) == 0
+        rows = list(csv.DictReader((sweep_out / "sweep.csv").open()))
+        assert [r["status"] for r in rows] == ["complete", "complete"]
+        man = runner.read_manifest(sweep_out / "results" / "manifest.json")
+        for r in rows:
+            assert runner.result_is_valid(sweep_out / "results" / f"{r['id']}.h5",
+                                          man[r["id"]]["hash"])
         # the workers got the client's compiled variant (shipped), and built nothing
         for home in workers:
             for mod in modules:
