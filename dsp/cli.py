@@ -114,10 +114,12 @@ def _planetary_kinematics(path, meas, *, gearbox, teeth, bearing, geometry, plan
 def _check_args(*, path, fs, rpm, geometry, tolerance, threshold_db, line_db, planets, frame,
                 band, figures, reference, input_rpm, carrier_rpm):
     """Every argument of :func:`diagnose` against its rule, before any file is read."""
-    def number(name, v, low, high, rule):
+    def number(name, v, low, high, rule, low_closed=False):
         if v is None:
             return
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (low < v <= high):
+        ok = isinstance(v, (int, float)) and not isinstance(v, bool) and v <= high and (
+            v >= low if low_closed else v > low)
+        if not ok:
             raise ValueError(f"--{name} {v!r} {rule}")
 
     number("fs", fs, 0, 1e9, "must be a sampling rate in (0, 1e9] Hz")
@@ -125,7 +127,8 @@ def _check_args(*, path, fs, rpm, geometry, tolerance, threshold_db, line_db, pl
     number("input-rpm", input_rpm, 0, 1e6, "must be a speed in (0, 1e6] rpm")
     number("carrier-rpm", carrier_rpm, 0, 1e6, "must be a speed in (0, 1e6] rpm")
     number("tolerance", tolerance, 0, 0.2, "must be a relative slip tolerance in (0, 0.2]")
-    number("threshold-db", threshold_db, -1e-300, 100, "must be a score threshold in [0, 100] dB")
+    number("threshold-db", threshold_db, 0, 100, "must be a score threshold in [0, 100] dB",
+           low_closed=True)
     number("line-db", line_db, 0, 100, "must be a line threshold in (0, 100] dB")
     if planets is not None and (isinstance(planets, bool) or not isinstance(planets, int)
                                 or not 1 <= planets <= 64):

@@ -37,6 +37,8 @@ from .symbols import param
 
 SUPPORTS = ("ball", "linear")
 MESH_MODELS = ("table", "constant")
+OPTION_RANGES = {"balls": (3, 100), "harmonics": (1, 8), "table_size": (4, 65536)}
+"""Allowed integer ranges of options (``ModelOptions.check`` and the scenario rules)."""
 
 
 @dataclass(frozen=True)
@@ -105,8 +107,10 @@ class ModelOptions:
             raise ModelError(f"options: omega = {self.omega!r} must be one of {OMEGA_MODES}")
         if self.mesh not in MESH_MODELS:
             raise ModelError(f"options: mesh = {self.mesh!r} must be one of {MESH_MODELS}")
-        if self.support == "ball" and (not isinstance(self.balls, int) or self.balls < 3):
-            raise ModelError(f"options: balls = {self.balls!r} must be an integer >= 3")
+        for name, (lo, hi) in OPTION_RANGES.items():
+            v = getattr(self, name)
+            if (name != "balls" or self.support == "ball") and not lo <= v <= hi:
+                raise ModelError(f"options: {name} = {v!r} must be an integer in {lo}..{hi}")
         for kind, planet in self.faults:
             if kind not in FAULT_KINDS:
                 raise ModelError(f"options: fault kind {kind!r} is not one of {FAULT_KINDS}")
@@ -115,10 +119,7 @@ class ModelOptions:
                                  f"planets 1..{self.planets}")
             if self.support != "ball":
                 raise ModelError(f"options: fault {kind} needs support = 'ball'")
-        if self.table_size < 4:
-            raise ModelError(f"options: table_size = {self.table_size!r} must be >= 4")
-        if not 1 <= self.harmonics <= 8:
-            raise ModelError(f"options: harmonics = {self.harmonics!r} must be in 1..8")
+
 
     def as_dict(self):
         d = asdict(self)

@@ -102,7 +102,8 @@ def register(sub):
     p.add_argument("--duration", type=float, help="recorded length, s (overrides the file)")
     p.add_argument("--integrator", choices=list(INTEGRATORS))
     p.add_argument("--rtol", type=float)
-    p.add_argument("--variant", choices=["minimal", "all-faults"])
+    p.add_argument("--variant", help="compiled variant: minimal or all-faults "
+                   "(simulation.scenario.VARIANTS)")
     p.add_argument("--save-state", action="store_true", help="also store the full state")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_simulate)

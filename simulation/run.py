@@ -112,8 +112,9 @@ def simulate(sc: scn.Scenario, out_path, *, duration: float | None = None, progr
         except scn.ScenarioError as exc:
             flags = ", ".join(f"--{k.replace('_', '-')} {v!r}" for k, v in over.items())
             raise scn.ScenarioError(f"{flags}: {exc}") from None
-    out_path = check_output_file(out_path, inputs=[sc.source] if Path(sc.source).exists()
-                                 else [], force=force)
+    if variant is not None and variant not in scn.VARIANTS:
+        raise scn.ScenarioError(f"--variant {variant!r} must be one of {scn.VARIANTS}")
+    out_path = check_output_file(out_path, inputs=[sc.source], force=force)
     sim = dict(sc.data["simulation"])
     opts, values, tables, model, p = prepare(sc, variant)
     t_wall = time.perf_counter()

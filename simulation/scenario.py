@@ -18,15 +18,20 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from epicycle.kinematics import carrier_speed_for_outer_race
+from epicycle.kinematics import carrier_speed_for_outer_race, planetary_frequencies
 from epicycle.model.faults import FAULT_KINDS, spall_depth_limit
+from epicycle.model.frame import OMEGA_MODES
 from epicycle.model.hertz import CATALOGUE, BallBearingGeometry
-from epicycle.model.planetary import ModelOptions
+from epicycle.model.planetary import OPTION_RANGES, ModelOptions
 from epicycle.model.reference import bearing_geometry, contact_ratio, gearbox_values
 
 from .integrate import INTEGRATORS  # one list of integrators
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
+
+
+VARIANTS = ("minimal", "all-faults")
+"""Compiled variants a scenario can run on (:func:`options`)."""
 
 
 class ScenarioError(ValueError):
@@ -290,13 +295,13 @@ def validate(data: dict, source: str = "<dict>") -> None:
             f"{g['module'] * (g['z_planet'] + 2) * 1e3:.4g} mm overlap on the {2 * a * 1e3:.4g} mm "
             f"circle of centres (spacing {2 * a * math.sin(math.pi / planets) * 1e3:.4g} mm)")
     m_ = data["model"]
-    for k, lo, hi in (("harmonics", 1, 8), ("table_size", 4, 65536), ("balls", 3, 100)):
+    for k, (lo, hi) in OPTION_RANGES.items():   # the model's own option ranges
         if k in m_ and not lo <= m_[k] <= hi:
             err(f"model.{k}", m_[k], f"must be an integer in {lo}..{hi}")
-    if m_.get("omega", "state") not in ("state", "nominal"):
-        err("model.omega", m_["omega"], "must be 'state' or 'nominal'")
-    if m_.get("variant", "minimal") not in ("minimal", "all-faults"):
-        err("model.variant", m_["variant"], "must be 'minimal' or 'all-faults'")
+    if m_.get("omega", "state") not in OMEGA_MODES:
+        err("model.omega", m_["omega"], f"must be one of {OMEGA_MODES}")
+    if m_.get("variant", "minimal") not in VARIANTS:
+        err("model.variant", m_["variant"], f"must be one of {VARIANTS}")
     for sec, keys in DAMPING_RATIOS.items():
         for k in keys:
             if k in data[sec] and not 0 <= data[sec][k] < 1:
@@ -408,7 +413,9 @@ def validate(data: dict, source: str = "<dict>") -> None:
     if "allow_aliasing" in s and not isinstance(s["allow_aliasing"], bool):
         err("simulation.allow_aliasing", s["allow_aliasing"], "must be true or false")
     omega_c = carrier_speed_for_outer_race(op["outer_race_speed"], g["z_planet"], g["z_ring"])
-    f_mesh = omega_c / (2 * math.pi) * g["z_ring"]   # ring fixed: Z_r f_c
+    f_mesh = planetary_frequencies(omega_c / (2 * math.pi), g["z_ring"], g["z_planet"],
+                                   geo.d_ball, geo.d_pitch, geo.n_balls, geo.contact_angle,
+                                   z_sun=g["z_sun"]).f_mesh
     if s["fs"] < FS_PER_MESH * f_mesh and not s.get("allow_aliasing", False):
         err("simulation.fs", s["fs"], f"is below {FS_PER_MESH} x the mesh frequency "
             f"{f_mesh:.5g} Hz = {FS_PER_MESH * f_mesh:.5g} Hz: the mesh line would not be recorded "
@@ -539,8 +546,7 @@ def options(sc: Scenario, variant: str | None = None) -> ModelOptions:
     elif variant == "minimal":
         faults = tuple((f["kind"], f.get("planet", 1)) for f in d.get("faults", []))
     else:
-        raise ScenarioError(f"{sc.source}: model.variant = {variant!r} must be 'minimal' or "
-                            "'all-faults'")
+        raise ScenarioError(f"{sc.source}: model.variant = {variant!r} must be one of {VARIANTS}")
     return ModelOptions(planets=m.get("planets", 3), balls=geo.n_balls, omega=m.get("omega", "state"),
                         mesh="constant" if d["mesh"]["stiffness"] == "constant" else "table",
                         harmonics=m.get("harmonics", 1), table_size=m.get("table_size", 256),

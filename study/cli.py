@@ -41,6 +41,17 @@ def check_scheduler(address: str, timeout: float = 5.0) -> None:
                          "); start one with `dask scheduler` or drop --scheduler") from None
 
 
+def check_run_args(args) -> None:
+    """The options every run on the cluster takes (study, sweep): ``--workers``, ``-o``
+    and ``--scheduler``, checked before any work."""
+    from epicycle.files import check_output_folder
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers {args.workers} must be >= 1")
+    check_output_folder(args.output, flag="-o")
+    if args.scheduler:
+        check_scheduler(args.scheduler)
+
+
 def cmd_study(args) -> int:
     from .report import write_report
     from .runner import run_study
@@ -51,12 +62,7 @@ def cmd_study(args) -> int:
         v = getattr(args, name)
         if v is not None and not (v == v and v >= 0 and v != float("inf")):
             raise ValueError(f"--{name.replace('_', '-')} {v!r} must be a finite number of seconds >= 0")
-    if args.workers is not None and args.workers < 1:
-        raise ValueError(f"--workers {args.workers} must be >= 1")
-    from epicycle.files import check_output_folder
-    check_output_folder(args.output, flag="-o")
-    if args.scheduler:
-        check_scheduler(args.scheduler)
+    check_run_args(args)
     scen = build_scenarios(full=args.full, duration=args.duration, run_in=args.run_in)
     check_resolution(scen)
     out = Path(args.output)

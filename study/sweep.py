@@ -28,9 +28,9 @@ two (a map).
 
 from __future__ import annotations
 
+import copy
 import csv
 import itertools
-import json
 import math
 import re
 from pathlib import Path
@@ -113,7 +113,7 @@ def load_sweep(path) -> tuple[dict, list]:
                          "score_<fault>")
     points = []
     for i, combo in enumerate(combos):
-        d = json.loads(json.dumps(base_sc.data))
+        d = copy.deepcopy(base_sc.data)
         for k, v in zip(names, combo):
             _apply(d, k, v)
         try:
@@ -229,15 +229,9 @@ def plot(spec: dict, rows: list, path: Path) -> Path:
 
 
 def cmd_sweep(args) -> int:
-    from epicycle.files import check_output_folder
-
+    from .cli import check_run_args
     from .runner import run_study
-    if args.workers is not None and args.workers < 1:
-        raise ValueError(f"--workers {args.workers} must be >= 1")
-    check_output_folder(args.output, flag="-o")
-    if args.scheduler:
-        from .cli import check_scheduler
-        check_scheduler(args.scheduler)
+    check_run_args(args)
     spec, points = load_sweep(args.sweep)
     out = Path(args.output)
     results = out / "results"

@@ -470,12 +470,14 @@ def test_the_corpus_is_large_enough():
 
 
 def test_corrupt_result_is_found_by_its_checksums(files):
+    import h5py
+
     from epicycle.simulation.output import verify_result
     assert verify_result(files / "result.h5") is None
-    assert "checksum" in verify_result(files / "corrupt.h5") or \
-        "readable" in verify_result(files / "corrupt.h5")
+    assert "does not match its checksum" in verify_result(files / "corrupt.h5")
     assert verify_result(files / "partial.h5") == "marked incomplete"
-    assert json.loads(__import__("h5py").File(files / "result.h5", "r").attrs["checksums"])
+    with h5py.File(files / "result.h5", "r") as fh:
+        assert set(json.loads(fh.attrs["checksums"])) == {"time", "signals/carrier_speed"}
 
 
 def test_odd_but_valid_inputs_are_accepted():

@@ -10,7 +10,6 @@ import json
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 from conftest import ROOT
 
@@ -96,8 +95,9 @@ def test_command_line_with_teeth_and_figures(loop, tmp_path):
     assert top["fault"] == "outer" and top["confirming"]
     # a confirming line stands line_db above the local median, or PAIR_DB lower when it is
     # one of both first sidebands of a harmonic (dsp.bands module docstring)
-    pair_db = 10 * np.log10(2.0)
-    assert all(c["ratio_db"] >= res["line_threshold_db"] - pair_db - 1e-9
+    from epicycle.dsp.bands import PAIR_DB
+    # 0.005: the JSON rounds ratio_db to 0.01 dB
+    assert all(c["ratio_db"] >= res["line_threshold_db"] - PAIR_DB - 0.005
                for c in top["confirming"])
     assert any(c["ratio_db"] >= res["line_threshold_db"] for c in top["confirming"])
     assert all((tmp_path / p.split("/")[-1]).exists() for p in res["figures"])
