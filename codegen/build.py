@@ -25,10 +25,11 @@ from pathlib import Path
 import numpy as np
 
 from epicycle.codegen.cache import StaleModuleError, file_hashes, generated_dir, variant_hash
-from epicycle.model.faults import FAULT_KINDS
+from epicycle.model import features
 from epicycle.model.planetary import ModelOptions
 
-ALL_FAULTS = tuple((k, 1) for k in FAULT_KINDS)
+ALL_FAULTS = features.all_sites((1,))
+"""Every registered kind's sites on planet 1 (and on the central gears)."""
 
 STANDARD_VARIANTS = {
     "healthy": ModelOptions(housing=True),
@@ -73,7 +74,6 @@ class CompiledModel:
     @property
     def options(self) -> ModelOptions:
         o = dict(self.meta["options"])
-        o["faults"] = tuple(tuple(f) for f in o["faults"])
         return ModelOptions(**o)
 
     def pack(self, values: dict, tables=()) -> np.ndarray:
@@ -179,14 +179,9 @@ def get_variant(options: ModelOptions | None = None, *, rebuild: bool = True, us
 
 def _parse_fault(text: str):
     try:
-        kind, planet = text.split(":")
-        planet = int(planet)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--fault {text!r} must look like KIND:PLANET, e.g. "
-                                         "outer_spall:1") from None
-    if kind not in FAULT_KINDS:
-        raise argparse.ArgumentTypeError(f"--fault kind {kind!r} is not one of {FAULT_KINDS}")
-    return kind, planet
+        return features.parse_site(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def main(argv=None) -> int:
@@ -201,7 +196,8 @@ def main(argv=None) -> int:
     ap.add_argument("--support", choices=["ball", "linear"])
     ap.add_argument("--omega", choices=["state", "nominal"])
     ap.add_argument("--fault", action="append", type=_parse_fault, default=[],
-                    help="fault kind and planet, e.g. inner_spall:1 (repeatable)")
+                    help="fault site KIND:PLANET or KIND:PART:PLANET, e.g. inner_spall:1, "
+                    "tooth_crack:sun:0 (repeatable)")
     ap.add_argument("--no-cse", action="store_true", help="print expressions without CSE")
     ap.add_argument("--docs-only", action="store_true", help="only write the docs pages")
     ap.add_argument("--no-docs", action="store_true", help="do not write the docs pages")

@@ -532,14 +532,16 @@ def planetary_specs(freqs: PlanetaryFrequencies | dict, n_planets: int, *, frame
 
 
 def fault_signatures(faults, n_balls: int):
-    """``[(kind, LineSignature)]`` of scenario faults (``[[faults]]`` tables)."""
-    from epicycle.model.faults import line_signature
+    """``[(kind, LineSignature)]`` of the scenario's planet-bearing faults (``[[faults]]``
+    tables; each kind's signature comes from the registry, model/features.py).  Kinds of
+    other targets (gear tooth faults) have no bearing signature and are left out here;
+    their lines are the gear families of :func:`planetary_specs`."""
+    from epicycle.model import features
     out = []
     for f in faults:
-        params = dict(f)
-        if f["kind"].startswith("ball"):
-            params["balls"] = (f.get("ball", 1),)
-        out.append((f["kind"], line_signature(f["kind"], params, n_balls)))
+        kind = features.get(f["kind"])
+        if kind.target == "bearing":
+            out.append((f["kind"], kind.line_signature(f, n_balls)))
     return out
 
 

@@ -2,10 +2,10 @@
 
 from .assembly import Derived, System, TableInfo
 from .component import Component, Connection, Load, ModelError, Output
-from .faults import FAULT_KINDS
+from .features import FaultSite, kind_names
 from .frame import CarrierFrame
 from .planetary import ModelOptions, build, equal_spacing, expected_dof
 
-__all__ = ["CarrierFrame", "Component", "Connection", "Derived", "FAULT_KINDS", "Load",
+__all__ = ["CarrierFrame", "Component", "Connection", "Derived", "FaultSite", "Load",
            "ModelError", "ModelOptions", "Output", "System", "TableInfo", "build",
-           "equal_spacing", "expected_dof"]
+           "equal_spacing", "expected_dof", "kind_names"]

@@ -22,6 +22,8 @@ signs follow from virtual work (the printed eqs. 6-7 carry ``-f_ib`` on the inne
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import sympy as sp
 
 from epicycle.kinematics import cage_factor, gamma_ratio, spin_factor
@@ -64,17 +66,20 @@ class BallBearing(Connection):
         self.d_pitch = self.declare(d_pitch, "m", "pitch diameter D_p", "positive")
         self.contact_angle = self.declare(contact_angle, "rad", "contact angle alpha_0", "acute")
         self.cage0 = self.declare(cage0, "rad", "initial cage angle")
-        self.faults: list[Fault] = list(faults)
-        kinds = [f.kind for f in self.faults]
-        dup = {k for k in kinds if kinds.count(k) > 1}
-        if dup:
-            raise ModelError(f"{name}: fault kind(s) {sorted(dup)} given more than once")
-        for f in self.faults:
-            if f.n_balls != n_balls:
-                raise ModelError(f"{name}: fault {f.name} is for {f.n_balls} balls, bearing has "
-                                 f"{n_balls}")
-            for info in f.params.values():
-                self._params[info.name] = info
+        self.faults: list[Fault] = []
+        for f in faults:
+            self.add_fault(f)
+
+    def add_fault(self, fault: Fault) -> None:
+        """Attach a fault term (a registered kind's :meth:`attach` calls this)."""
+        if any(f.kind == fault.kind for f in self.faults):
+            raise ModelError(f"{self.name}: fault kind {fault.kind!r} given more than once")
+        if fault.n_balls != self.n_balls:
+            raise ModelError(f"{self.name}: fault {fault.name} is for {fault.n_balls} balls, "
+                             f"bearing has {self.n_balls}")
+        self.faults.append(fault)
+        for info in fault.params.values():   # "declared by": this bearing, for the fault
+            self._params[info.name] = replace(info, component=f"{self.name} ({fault.kind})")
 
     # kinematics -----------------------------------------------------------------------
     def gamma(self):

@@ -6,6 +6,8 @@ loads on both sides follow from :meth:`epicycle.model.component.Connection.loads
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import sympy as sp
 
 from .component import Component, Connection, Deflection, Load, ModelError, Output
@@ -133,6 +135,16 @@ class Mesh(Connection):
         self.table = table
         self.k_const = self.declare(k, "N/m", f"{kind}-planet mesh stiffness") \
             if k is not None else None
+        self.faults = []
+
+    def add_fault(self, term) -> None:
+        """Attach a stiffness-factor term (a gear fault's ``factor(mesh)``; a registered
+        kind's :meth:`attach` calls this)."""
+        if any(f.name == term.name for f in self.faults):
+            raise ModelError(f"{self.name}: fault {term.name!r} given more than once")
+        self.faults.append(term)
+        for info in term.params.values():   # "declared by": this mesh, for the fault
+            self._params[info.name] = replace(info, component=f"{self.name} ({term.kind})")
 
     def position(self):
         """Mesh position ``s`` in mesh cycles (dimensionless)."""
@@ -142,9 +154,12 @@ class Mesh(Connection):
         return self.teeth * (self.carrier.th - self.central.th + self.psi) / two_pi + self.gamma
 
     def stiffness(self):
-        if self.table is not None:
-            return Table(self.position(), sp.Integer(self.table))
-        return self.k_const
+        """Mesh stiffness (N/m): the table or the constant, times each fault's factor."""
+        k = Table(self.position(), sp.Integer(self.table)) if self.table is not None \
+            else self.k_const
+        for f in self.faults:
+            k = k * f.factor(self)
+        return k
 
     def deflections(self, frame):
         c, p, f = self.central, self.planet, frame.angle

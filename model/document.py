@@ -16,8 +16,8 @@ from pathlib import Path
 import sympy as sp
 from sympy.printing.latex import LatexPrinter
 
+from . import features
 from .component import Connection
-from .faults import FAULT_KINDS
 from .planetary import ModelOptions, build
 from .symbols import t
 
@@ -143,7 +143,7 @@ def _equations_page(system, title, intro) -> str:
 
 
 def _faults_page(stamp) -> str:
-    system = build(ModelOptions(planets=1, faults=tuple((k, 1) for k in FAULT_KINDS)))
+    system = build(ModelOptions(planets=1, faults=features.all_sites((1,))))
     b = system.handles.bearings[0]
     th = sp.Symbol(r"\theta_o")
     tb = sp.Symbol(r"\theta_b")
@@ -184,7 +184,7 @@ def _coordinates_page(stamp) -> str:
             lines.append(f"| {r['index']} | `{r['name']}` | {r['unit']} | {r['component']} | "
                          f"{r['description']} |")
         lines.append("")
-    system = build(ModelOptions(faults=tuple((k, 1) for k in FAULT_KINDS)))
+    system = build(ModelOptions(faults=features.all_sites((1,))))
     lines += ["## Parameters of the default model with every fault kind on planet 1", "",
               "| parameter | unit | meaning | declared by |", "|---|---|---|---|"]
     for p in system.parameters().values():

@@ -24,7 +24,9 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from . import features
 from .component import ModelError
+from .features import Context, FeatureError, FeatureKind, Key, register
 from .symbols import ParamInfo, Spall, check_identifier, param
 
 
@@ -81,7 +83,8 @@ class Fault:
 
     @property
     def name(self):
-        return f"{self.prefix}_{self.kind}"
+        """The term's name: its parameter prefix (``p<planet>_<kind>``)."""
+        return self.prefix
 
     def _p(self, suffix, unit, doc):
         sym = param(f"{self.prefix}_{suffix}")
@@ -157,18 +160,12 @@ class Waviness(Fault):
                              size_term=params.get("amp0", 0.0) > 0 or order % 2 == 1)
 
     def check_values(self, values, geometry):
-        n = values[self.order.name]
-        if not (math.isfinite(n) and n >= 1 and float(n).is_integer()):
-            raise ValueError(f"{self.name}: parameter {self.order.name} = {n!r} must be a whole "
-                             "number of lobes >= 1")
-        for s in (self.amp0, self.amp):
-            if values[s.name] < 0:
-                raise ValueError(f"{self.name}: parameter {s.name} = {values[s.name]!r} must be >= 0")
-        if self.mask is not None:
-            for s in self.mask:
-                if values[s.name] not in (0.0, 1.0):
-                    raise ValueError(f"{self.name}: parameter {s.name} = {values[s.name]!r} "
-                                     "must be 0 or 1")
+        keys = {"amp0": self.amp0, "amp": self.amp, "order": self.order}
+        _check_term(self, {k: values[sym.name] for k, sym in keys.items()}, keys, geometry)
+        for sym in self.mask or ():
+            if values[sym.name] not in (0.0, 1.0):
+                raise ValueError(f"{self.name}: parameter {sym.name} = {values[sym.name]!r} "
+                                 "must be 0 or 1")
 
 
 class LocalSpall(Fault):
@@ -218,32 +215,12 @@ class LocalSpall(Fault):
         return LineSignature("ball", len(set(balls)) == n_balls, 0, 2, "spall")
 
     def check_values(self, values, geometry):
-        width = values[self.width.name]
-        depth = values[self.depth.name]
-        taper = values[self.taper.name]
-        spacing = 2 * math.pi / self.n_balls
-        if not (width > 0):
-            raise ValueError(f"{self.name}: parameter {self.width.name} = {width!r} must be > 0")
-        if self.location != "ball" and width >= spacing:
-            raise ValueError(f"{self.name}: spall width {width:.4g} rad exceeds ball spacing "
-                             f"{spacing:.4g} rad ({self.width.name})")
-        if self.location == "ball" and width >= math.pi:
-            raise ValueError(f"{self.name}: ball spall width {width:.4g} rad must be < pi "
-                             f"({self.width.name})")
-        if not (0.0 <= taper <= 1.0):
-            raise ValueError(f"{self.name}: parameter {self.taper.name} = {taper!r} must be in [0, 1]")
-        limit, chord = spall_depth_limit(self.location, width, geometry["d_ball"],
-                                         geometry["d_pitch"])
-        if not (0.0 <= depth <= limit):
-            raise ValueError(f"{self.name}: spall depth {self.depth.name} = {depth!r} m exceeds "
-                             f"what a ball can drop into ({limit:.4g} m for a {chord:.4g} m wide "
-                             f"spall on the {self.location} {'' if self.location == 'ball' else 'race'}"
-                             ", curved-race geometry, model/faults.py spall_depth_limit)")
-        if self.mask is not None:
-            for s in self.mask:
-                if values[s.name] not in (0.0, 1.0):
-                    raise ValueError(f"{self.name}: parameter {s.name} = {values[s.name]!r} "
-                                     "must be 0 or 1")
+        keys = {"depth": self.depth, "width": self.width, "taper": self.taper}
+        _check_term(self, {k: values[sym.name] for k, sym in keys.items()}, keys, geometry)
+        for sym in self.mask or ():
+            if values[sym.name] not in (0.0, 1.0):
+                raise ValueError(f"{self.name}: parameter {sym.name} = {values[sym.name]!r} "
+                                 "must be 0 or 1")
 
 
 def spall_depth_limit(location: str, width: float, d_ball: float, d_pitch: float):
@@ -288,34 +265,186 @@ def spall_depth_limit(location: str, width: float, d_ball: float, d_pitch: float
     return (edge + curve if location == "inner" else edge - curve), chord
 
 
-KINDS = {
-    "inner_waviness": (Waviness, "inner"), "outer_waviness": (Waviness, "outer"),
-    "ball_waviness": (Waviness, "ball"), "inner_spall": (LocalSpall, "inner"),
-    "outer_spall": (LocalSpall, "outer"), "ball_spall": (LocalSpall, "ball"),
-}
-"""The fault kinds: name -> (class, location).  Every layer takes its list from here."""
-
-FAULT_KINDS = tuple(KINDS)
 
 
-def fault_class(kind: str):
-    """``(class, location)`` of a fault kind; raises ModelError for an unknown kind."""
-    if kind not in KINDS:
-        raise ModelError(f"fault kind {kind!r} is not one of {FAULT_KINDS}")
-    return KINDS[kind]
+def _check_term(term, key_values, key_syms, geometry):
+    """A term's runtime values through its kind's rules (the scenario's rules too);
+    the error names the parameter."""
+    kind = features.get(term.kind)
+    ctx = Context(n_balls=term.n_balls, d_ball=geometry["d_ball"], d_pitch=geometry["d_pitch"])
+    try:
+        for name, v in key_values.items():
+            kind.key(name).check(v)
+        kind.check(key_values, ctx)
+    except FeatureError as exc:
+        sym = key_syms.get(exc.key)
+        label = sym.name if sym is not None else f"{term.prefix}_{exc.key}"
+        raise ValueError(f"{term.name}: parameter {label} = {exc.value!r} {exc.rule}") from None
 
 
-def make_fault(kind: str, prefix: str, n_balls: int, harmonics: int = 1) -> Fault:
-    """Create a fault from its kind name (one of :data:`FAULT_KINDS`)."""
-    if kind not in KINDS:
-        raise ModelError(f"{prefix}: fault kind {kind!r} is not one of {FAULT_KINDS}")
-    cls, location = KINDS[kind]
-    if cls is Waviness:
-        return Waviness(prefix, n_balls, location, harmonics)
-    return cls(prefix, n_balls, location)
+# --------------------------------------------------------------------------------------
+# The registered kinds (model/features.py): one class per kind, keys and rules here.
+
+_BALL_KEY = Key("ball", int, "1", "which ball carries the fault (1..n_b), ball kinds only",
+                default=1, lo=1)
+
+
+class _BearingKind(FeatureKind):
+    """A fault of one planet bearing: a term of its ball-race approach."""
+
+    target = "bearing"
+    location = ""
+    term = None
+
+    def check_site(self, site, options):
+        super().check_site(site, options)
+        if not isinstance(site.planet, int) or not 1 <= site.planet <= options.planets:
+            raise ModelError(f"options: fault {site.kind} on planet {site.planet!r}, the model "
+                             f"has planets 1..{options.planets}")
+        if options.support != "ball":
+            raise ModelError(f"options: fault {site.kind} needs support = 'ball' (it is a "
+                             "term of a ball bearing)")
+
+    def check(self, values, ctx):
+        if "ball" in values and ctx.n_balls is not None and not values["ball"] <= ctx.n_balls:
+            raise FeatureError("ball", values["ball"], f"must be in 1..{ctx.n_balls}")
+
+    def make_term(self, prefix, options):
+        return self.term(prefix, options.balls, self.location)
+
+    def attach(self, site, handles, options):
+        term = self.make_term(self.prefix(site), options)
+        handles.bearings[site.planet - 1].add_fault(term)
+        return [term]
+
+    def _masks(self, values, options):
+        if self.location != "ball":
+            return {}
+        chosen = values["ball"] if values else 0
+        return {f"mask{j}": 1.0 if j == chosen else 0.0 for j in range(1, options.balls + 1)}
+
+    def line_signature(self, values: dict, n_balls: int) -> LineSignature:
+        """The fault's :class:`LineSignature` from its scenario values."""
+        params = dict(values)
+        if "ball" in params:
+            params.setdefault("balls", (params["ball"],))
+        return self.term.line_signature(self.location, params, n_balls)
+
+
+class _WavinessKind(_BearingKind):
+    term = Waviness
+    pattern = "waviness"
+    keys = (Key("amp0", float, "m", "initial waviness amplitude Pi_0 (eqs. 20-22)", lo=0.0),
+            Key("amp", float, "m", "waviness amplitude Pi_p (eqs. 20-22)", lo=0.0),
+            Key("order", float, "1", "number of waviness lobes N", lo=1.0, whole=True),
+            Key("phase", float, "rad", "phase alpha_l of every waviness harmonic", default=0.0))
+
+    def make_term(self, prefix, options):
+        return Waviness(prefix, options.balls, self.location, options.harmonics)
+
+    def check(self, values, ctx):
+        super().check(values, ctx)
+        if ctx.approach_limit is not None:
+            limit, c, delta = ctx.approach_limit
+            total = values["amp0"] + values["amp"]
+            if total > limit:
+                raise FeatureError("amp0 + amp", total, f"exceeds {limit:.3g} m = "
+                                   f"{limit / (c + delta):g} x (clearance "
+                                   f"{c:.3g} m + Hertz approach {delta:.3g} m of the most loaded "
+                                   "ball): contacts beyond the Hertz law (scenario.waviness_limit)")
+
+    def parameter_values(self, site, values, options):
+        v = {"amp0": values["amp0"] if values else 0.0, "amp": values["amp"] if values else 0.0,
+             "order": float(values["order"]) if values else 1.0}
+        for h in range(1, options.harmonics + 1):
+            v[f"phase{h}"] = values["phase"] if values else 0.0
+        v.update(self._masks(values, options))
+        return {f"{self.prefix(site)}_{k}": x for k, x in v.items()}
+
+
+class _SpallKind(_BearingKind):
+    term = LocalSpall
+    pattern = "spall"
+    keys = (Key("depth", float, "m", "spall depth C_d (eq. 24), at most what a ball can drop "
+                "into (spall_depth_limit)", lo=0.0),
+            Key("width", float, "rad", "angular width of the spall (on a ball: of ball "
+                "rotation)", lo=0.0, lo_open=True),
+            Key("start", float, "rad", "angular position of the leading edge", default=0.0),
+            Key("taper", float, "1", "Tukey taper ratio of the depth profile (Liu et al. 2012)",
+                default=0.5, lo=0.0, hi=1.0))
+
+    def check(self, values, ctx):
+        super().check(values, ctx)
+        width, depth = values["width"], values["depth"]
+        if ctx.n_balls is not None and self.location != "ball" \
+                and width >= 2 * math.pi / ctx.n_balls:
+            raise FeatureError("width", width, f"exceeds the ball spacing "
+                               f"{2 * math.pi / ctx.n_balls:.4g} rad")
+        if self.location == "ball" and width >= math.pi:
+            raise FeatureError("width", width, "must be < pi rad of ball rotation")
+        if ctx.d_ball is None:
+            return
+        limit, chord = spall_depth_limit(self.location, width, ctx.d_ball, ctx.d_pitch)
+        if not depth <= limit:
+            raise FeatureError("depth", depth, f"is deeper than a ball can drop into a "
+                               f"{chord * 1e3:.3g} mm wide spall ({limit:.4g} m on the curved "
+                               f"{self.location} surface, model/faults.py spall_depth_limit)")
+
+    def parameter_values(self, site, values, options):
+        v = {"depth": values["depth"] if values else 0.0,
+             "width": values["width"] if values else 0.1,
+             "start": values["start"] if values else 0.0,
+             "taper": values["taper"] if values else 0.5}
+        v.update(self._masks(values, options))
+        return {f"{self.prefix(site)}_{k}": x for k, x in v.items()}
+
+
+@register
+class InnerWaviness(_WavinessKind):
+    name, code, location = "inner_waviness", "iw", "inner"
+    doc = "sinusoidal waviness of the inner race (eq. 20), fixed in the carrier frame"
+
+
+@register
+class OuterWaviness(_WavinessKind):
+    name, code, location = "outer_waviness", "ow", "outer"
+    doc = "sinusoidal waviness of the outer race (eq. 21), turning with the planet"
+
+
+@register
+class BallWaviness(_WavinessKind):
+    name, code, location = "ball_waviness", "bw", "ball"
+    doc = "waviness (or a size error, Pi_0) of one ball (eq. 22), at both of its contacts"
+    keys = _WavinessKind.keys + (_BALL_KEY,)
+
+
+@register
+class InnerSpall(_SpallKind):
+    name, code, location = "inner_spall", "is", "inner"
+    doc = "localized spall on the inner race (eqs. 23-24)"
+
+
+@register
+class OuterSpall(_SpallKind):
+    name, code, location = "outer_spall", "os", "outer"
+    doc = "localized spall on the outer race (eqs. 23-24), turning with the planet"
+
+
+@register
+class BallSpall(_SpallKind):
+    name, code, location = "ball_spall", "bs", "ball"
+    doc = "localized spall on one ball (eqs. 23-24), meeting both races once per spin"
+    keys = _SpallKind.keys + (_BALL_KEY,)
+
+
+def bearing_kinds() -> tuple:
+    """Names of the registered kinds that are planet-bearing faults."""
+    return tuple(n for n, k in features.kinds().items() if k.target == "bearing")
 
 
 def line_signature(kind: str, params: dict, n_balls: int) -> LineSignature:
-    """The :class:`LineSignature` of a fault of ``kind`` with scenario values ``params``."""
-    cls, location = fault_class(kind)
-    return cls.line_signature(location, params, n_balls)
+    """The :class:`LineSignature` of a bearing fault of ``kind`` with scenario values."""
+    k = features.get(kind)
+    if not hasattr(k, "line_signature"):
+        raise ModelError(f"fault kind {kind!r} has no bearing line signature")
+    return k.line_signature(params, n_balls)

@@ -17,6 +17,7 @@ from dataclasses import asdict, dataclass, field
 
 import sympy as sp
 
+from . import features
 from .assembly import System, TableInfo
 from .bearing import BallBearing
 from .bodies import Body
@@ -31,7 +32,7 @@ from .connections import (
     TorsionalSupport,
     TranslationalSupport,
 )
-from .faults import FAULT_KINDS, make_fault
+from .features import FaultSite
 from .frame import OMEGA_MODES, CarrierFrame
 from .symbols import param
 
@@ -60,10 +61,11 @@ class ModelOptions:
         Mesh stiffness: runtime table of the mesh position, or a constant.
     motor, load : bool
         Include the input motor (eq. 1) and the output load (eqs. 14, 16).
-    faults : tuple of (kind, planet)
-        Fault terms present (kind from :data:`FAULT_KINDS`, planet 1..N).  Their
+    faults : tuple of FaultSite
+        Fault terms present: typed records (kind, planet, part) of the registered kinds
+        (:mod:`epicycle.model.features`; ``[kind, planet]`` lists are converted).  Their
         amplitudes are runtime parameters, so one variant serves every scenario with
-        the same fault kinds (a zero amplitude removes a fault).
+        the same fault sites (a zero amplitude removes a fault).
     harmonics : int
         Waviness harmonics l = 1..harmonics (eqs. 20-22).
     table_size : int
@@ -87,7 +89,13 @@ class ModelOptions:
     housing: bool = False
 
     def __post_init__(self):
-        object.__setattr__(self, "faults", tuple(sorted(tuple(f) for f in self.faults)))
+        sites = tuple(FaultSite.coerce(f) for f in self.faults)
+        for f in sites:
+            if not isinstance(f.kind, str) or isinstance(f.planet, bool) \
+                    or not isinstance(f.planet, int) or not isinstance(f.part, str):
+                raise ModelError(f"options: fault {f.as_list()!r} must be [kind (text), planet "
+                                 "(integer)] or [kind, planet, part (text)]")
+        object.__setattr__(self, "faults", tuple(sorted(sites)))
 
     def check(self):
         for name in ("motor", "load", "housing"):
@@ -111,26 +119,22 @@ class ModelOptions:
             v = getattr(self, name)
             if (name != "balls" or self.support == "ball") and not lo <= v <= hi:
                 raise ModelError(f"options: {name} = {v!r} must be an integer in {lo}..{hi}")
-        for kind, planet in self.faults:
-            if kind not in FAULT_KINDS:
-                raise ModelError(f"options: fault kind {kind!r} is not one of {FAULT_KINDS}")
-            if not isinstance(planet, int) or not 1 <= planet <= self.planets:
-                raise ModelError(f"options: fault {kind} on planet {planet!r}, the model has "
-                                 f"planets 1..{self.planets}")
-            if self.support != "ball":
-                raise ModelError(f"options: fault {kind} needs support = 'ball'")
-
+        for site in self.faults:
+            features.get(site.kind).check_site(site, self)
+        if len(set(self.faults)) != len(self.faults):
+            dup = next(f for f in self.faults if self.faults.count(f) > 1)
+            raise ModelError(f"options: fault {dup.label()} given more than once")
 
     def as_dict(self):
         d = asdict(self)
-        d["faults"] = [list(f) for f in self.faults]
+        d["faults"] = [f.as_list() for f in self.faults]
         return d
 
     @property
     def tag(self) -> str:
         """Short identifier of the variant (used in generated module names)."""
         f = "h" if not self.faults else "f" + "".join(
-            f"{k.split('_')[0][0]}{k.split('_')[1][0]}{p}" for k, p in self.faults)
+            features.get(s.kind).tag(s) for s in self.faults)
         return (f"n{self.planets}_{self.support}{self.balls if self.support == 'ball' else ''}"
                 f"_{self.omega[0]}{self.mesh[0]}{'m' if self.motor else ''}"
                 f"{'l' if self.load else ''}{'H' if self.housing else ''}_{f}")
@@ -250,12 +254,9 @@ def build(options: ModelOptions | None = None) -> System:
                                 doc="outer race to planet bore"))
         comps.append(LinearLink(f"spr{i + 1}", outer, sprung, k=P("k_spr"), c=P("c_spr"),
                                 axes="y", doc="sprung mass"))
-        faults = [make_fault(kind, f"p{i + 1}_{kind}", o.balls, o.harmonics)
-                  for kind, planet in o.faults if planet == i + 1]
         b = BallBearing(f"bearing{i + 1}", inner, outer, pl, carrier, n_balls=o.balls,
                         k_b=P("k_ball"), clearance=P("clearance"), d_ball=P("D_b"),
-                        d_pitch=P("D_p"), contact_angle=P("alpha_b"), cage0=P("cage0"),
-                        faults=faults)
+                        d_pitch=P("D_p"), contact_angle=P("alpha_b"), cage0=P("cage0"))
         bearings.append(b)
         comps.append(b)
     if motor is not None:
@@ -265,8 +266,11 @@ def build(options: ModelOptions | None = None) -> System:
     if load is not None:
         comps.append(TorsionalCoupling("output_shaft", carrier, load, P("k_out"), P("c_out")))
         comps.append(LoadTorque("load_torque", load, P("T_load"), P("c_load")))
+    handles = Handles(sun, ring, carrier, planets, motor, load, bearings, meshes)
+    for site in o.faults:   # each registered kind adds its own terms
+        features.get(site.kind).attach(site, handles, o)
     system = System(frame, comps, tables=tables, name=f"planetary_{o.tag}", options=o.as_dict())
-    system.handles = Handles(sun, ring, carrier, planets, motor, load, bearings, meshes)
+    system.handles = handles
     system.model_options = o
     return system
 

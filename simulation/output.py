@@ -158,6 +158,12 @@ def signals_from_states(model, t, ys, p, sensors=(), static=None):
                              "N", "sun-planet mesh force, per planet")
     sig["mesh_force_ring"] = (np.stack([col[f"F_rp{i}_mesh"] for i in range(1, n_p + 1)], axis=1),
                               "N", "ring-planet mesh force, per planet")
+    sig["mesh_stiffness_sun"] = (np.stack([col[f"k_sp{i}"] for i in range(1, n_p + 1)], axis=1),
+                                 "N/m", "sun-planet mesh stiffness (gear faults included), "
+                                 "per planet")
+    sig["mesh_stiffness_ring"] = (np.stack([col[f"k_rp{i}"] for i in range(1, n_p + 1)], axis=1),
+                                  "N/m", "ring-planet mesh stiffness (gear faults included), "
+                                  "per planet")
     if opts.support == "ball":
         nb = opts.balls
         sig["bearing_contact_force"] = (

@@ -19,7 +19,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from epicycle.kinematics import carrier_speed_for_outer_race, planetary_frequencies
-from epicycle.model.faults import FAULT_KINDS, spall_depth_limit
+from epicycle.model import features
+from epicycle.model.features import Context, FeatureError
 from epicycle.model.frame import OMEGA_MODES
 from epicycle.model.hertz import CATALOGUE, BallBearingGeometry
 from epicycle.model.planetary import OPTION_RANGES, ModelOptions
@@ -66,12 +67,11 @@ SCHEMA = {
 SENSOR_KEYS = {"name": str, "angle": _NUM, "width": _NUM, "mass": _NUM}
 """``[[sensors]]``: a fixed sensor on the ring (simulation/output.py sensor_signals)."""
 
-FAULT_KEYS = {
-    "waviness": {"kind": str, "planet": int, "amp0": _NUM, "amp": _NUM, "order": _NUM,
-                 "phase": _NUM, "ball": int},
-    "spall": {"kind": str, "planet": int, "depth": _NUM, "width": _NUM, "start": _NUM,
-              "taper": _NUM, "ball": int},
-}
+
+
+def fault_keys(kind: str) -> dict:
+    """``[[faults]]`` keys of a registered kind and their types (model/features.py)."""
+    return features.get(kind).key_types()
 
 
 def _merge(base, over):
@@ -465,59 +465,39 @@ def validate(data: dict, source: str = "<dict>") -> None:
     faults = data.get("faults", [])
     if not isinstance(faults, list):
         err("faults", faults, "must be an array of tables [[faults]]")
+    ctx = fault_context(data, geo)
     seen = set()
     for i, f in enumerate(faults):
         where = f"faults[{i}]"
         if not isinstance(f, dict):
             err(where, f, "must be a table with kind, planet and the kind's parameters")
-        kind = f.get("kind")
-        if kind not in FAULT_KINDS:
-            err(f"{where}.kind", kind, f"must be one of {FAULT_KINDS}")
-        family = kind.split("_")[1]
-        keys = FAULT_KEYS[family]
-        check_table(where, f, keys, f" for {kind}")
-        planet = f.get("planet", 1)
-        if not 1 <= planet <= planets:
-            err(f"{where}.planet", planet, f"must be in 1..{planets}")
-        if (kind, planet) in seen:
-            err(f"{where}", kind, f"a second {kind} on planet {planet}")
-        seen.add((kind, planet))
-        need = ("amp0", "amp", "order") if family == "waviness" else ("depth", "width")
-        for k in need:
-            if k not in f:
-                err(f"{where}.{k}", None, f"required for {kind}")
-        if family == "waviness":
-            if not (f["order"] >= 1 and float(f["order"]).is_integer()):
-                err(f"{where}.order", f["order"], "must be a whole number of lobes >= 1")
-            for k in ("amp0", "amp"):
-                if f[k] < 0:
-                    err(f"{where}.{k}", f[k], "must be >= 0")
-            limit, c, delta = waviness_limit(data, geo)
-            if f["amp0"] + f["amp"] > limit:
-                err(f"{where}.amp0 + amp", f["amp0"] + f["amp"], f"exceeds {limit:.3g} m = "
-                    f"{WAVINESS_LIMIT:g} x (clearance {c:.3g} m + Hertz approach {delta:.3g} m of "
-                    "the most loaded ball): contacts beyond the Hertz law "
-                    "(scenario.waviness_limit)")
-        else:
-            spacing = 2 * math.pi / geo.n_balls
-            width, depth = f["width"], f["depth"]
-            if not width > 0:
-                err(f"{where}.width", width, "must be > 0 rad")
-            loc = kind.split("_")[0]
-            if loc != "ball" and width >= spacing:
-                err(f"{where}.width", width, f"exceeds the ball spacing {spacing:.4g} rad")
-            if loc == "ball" and width >= math.pi:
-                err(f"{where}.width", width, "must be < pi rad of ball rotation")
-            limit, chord = spall_depth_limit(loc, width, geo.d_ball, geo.d_pitch)
-            if not 0 <= depth <= limit:
-                err(f"{where}.depth", depth, f"is deeper than a ball can drop into a "
-                    f"{chord * 1e3:.3g} mm wide spall ({limit:.4g} m on the curved {loc} "
-                    "surface, model/faults.py spall_depth_limit)")
-            taper = f.get("taper", 0.5)
-            if not 0 <= taper <= 1:
-                err(f"{where}.taper", taper, "must be in [0, 1]")
-        if "ball" in f and not 1 <= f["ball"] <= geo.n_balls:
-            err(f"{where}.ball", f["ball"], f"must be in 1..{geo.n_balls}")
+        kind_name = f.get("kind")
+        if kind_name not in features.kinds():
+            err(f"{where}.kind", kind_name, f"must be one of {features.kind_names()}"
+                f"{_nearest(str(kind_name), features.kind_names())}")
+        kind = features.get(kind_name)
+        check_table(where, f, {k: _NUM if t is float else t for k, t in kind.key_types().items()},
+                    f" for {kind_name}")
+        try:
+            kind.validate({k: v for k, v in f.items() if k != "kind"}, ctx)
+        except FeatureError as exc:
+            err(f"{where}.{exc.key}", exc.value, exc.rule)
+        site = kind.site(f)
+        if kind.on_planet(site) and not 1 <= site.planet <= planets:
+            err(f"{where}.planet", site.planet, f"must be in 1..{planets}")
+        if site in seen:
+            err(f"{where}", kind_name, f"a second {site.label()} (kind"
+                f"{'' if not site.part else ', ' + site.part}, planet)")
+        seen.add(site)
+
+
+def fault_context(data: dict, geo) -> Context:
+    """The :class:`~epicycle.model.features.Context` of a scenario's fault checks."""
+    g = data["gearbox"]
+    return Context(n_balls=geo.n_balls, d_ball=geo.d_ball, d_pitch=geo.d_pitch,
+                   planets=data["model"].get("planets", 3),
+                   teeth={"sun": g["z_sun"], "planet": g["z_planet"], "ring": g["z_ring"]},
+                   approach_fn=lambda: waviness_limit(data, geo))
 
 
 def _own_bearing(b: dict) -> dict:
@@ -540,11 +520,12 @@ def options(sc: Scenario, variant: str | None = None) -> ModelOptions:
     m = d["model"]
     geo = geometry(d["bearing"])
     variant = variant or m.get("variant", "minimal")
+    sites = [features.get(f["kind"]).site(f) for f in d.get("faults", [])]
     if variant == "all-faults":
-        planets_with = {f.get("planet", 1) for f in d.get("faults", [])} or {1}
-        faults = tuple((k, p) for p in sorted(planets_with) for k in FAULT_KINDS)
+        planets_with = {s.planet for s in sites if features.get(s.kind).on_planet(s)} or {1}
+        faults = features.all_sites(planets_with)
     elif variant == "minimal":
-        faults = tuple((f["kind"], f.get("planet", 1)) for f in d.get("faults", []))
+        faults = tuple(sites)
     else:
         raise ScenarioError(f"{sc.source}: model.variant = {variant!r} must be one of {VARIANTS}")
     return ModelOptions(planets=m.get("planets", 3), balls=geo.n_balls, omega=m.get("omega", "state"),
@@ -564,27 +545,14 @@ def to_model(sc: Scenario, opts: ModelOptions):
     d = sc.data
     d = {**d, "bearing": _own_bearing(d["bearing"])}
     v, tables = gearbox_values(d, opts.planets, opts.table_size, opts.mesh, opts.omega)
-    # faults: every fault term of the variant gets values; absent ones are switched off
-    given = {(f["kind"], f.get("planet", 1)): f for f in d.get("faults", [])}
-    for kind, planet in opts.faults:
-        pre = f"p{planet}_{kind}_"
-        f = given.get((kind, planet))
-        family, loc = kind.split("_")[1], kind.split("_")[0]
-        if family == "waviness":
-            v[pre + "amp0"] = f["amp0"] if f else 0.0
-            v[pre + "amp"] = f["amp"] if f else 0.0
-            v[pre + "order"] = float(f["order"]) if f else 1.0
-            for h in range(1, opts.harmonics + 1):
-                v[pre + f"phase{h}"] = f.get("phase", 0.0) if f else 0.0
-        else:
-            v[pre + "depth"] = f["depth"] if f else 0.0
-            v[pre + "width"] = f["width"] if f else 0.1
-            v[pre + "start"] = f.get("start", 0.0) if f else 0.0
-            v[pre + "taper"] = f.get("taper", 0.5) if f else 0.5
-        if loc == "ball":
-            wavy = f.get("ball", 1) if f else 0
-            for j in range(1, opts.balls + 1):
-                v[pre + f"mask{j}"] = 1.0 if j == wavy else 0.0
+    # faults: every fault site of the variant gets values; absent ones are switched off
+    ctx = fault_context(d, geometry(d["bearing"]))
+    given = {}
+    for f in d.get("faults", []):
+        kind = features.get(f["kind"])
+        given[kind.site(f)] = kind.resolve({k: x for k, x in f.items() if k != "kind"}, ctx)
+    for site in opts.faults:
+        v.update(features.get(site.kind).parameter_values(site, given.get(site), opts))
     for k, val in d["parameters"].items():
         v[k] = float(val)
     return v, tables

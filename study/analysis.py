@@ -223,9 +223,10 @@ def paper_spec(kind: str, location: str, f: dict, harmonics: int = 4) -> FaultSp
 
 def paper_positions(sa: ScenarioAnalysis) -> list:
     """The paper's positions for a single-fault scenario (Hz)."""
-    kind = fault_family(sa)
-    loc, what = kind.split("_")[0], kind.split("_")[1]
-    spec = paper_spec("distributed" if what == "waviness" else "localized", loc, sa.frequencies)
+    from epicycle.model import features
+    kind = features.get(fault_family(sa))
+    spec = paper_spec("distributed" if kind.pattern == "waviness" else "localized",
+                      kind.location, sa.frequencies)
     return [c for _, _, c in spec.lines()]
 
 

@@ -20,7 +20,7 @@ from epicycle.codegen.build import get_variant, variant_name
 from epicycle.codegen.compile import CompileError, compile_variant
 from epicycle.codegen.generate import generate, write
 from epicycle.codegen.printer import SlotPrinter, UnknownSymbolError
-from epicycle.model import FAULT_KINDS, ModelOptions, System, build
+from epicycle.model import ModelOptions, System, build, features
 from epicycle.model.bodies import Body
 from epicycle.model.connections import TranslationalSupport
 from epicycle.model.frame import CarrierFrame
@@ -30,7 +30,7 @@ from epicycle.model.symbols import param
 
 ROOT = Path(__file__).resolve().parent.parent
 GOLDEN = Path(__file__).resolve().parent / "golden"
-ALL = tuple((k, 1) for k in FAULT_KINDS)
+ALL = features.all_sites((1,))   # every registered kind, gear faults too
 
 
 def tiny_system():

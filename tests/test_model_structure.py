@@ -3,7 +3,7 @@
 import pytest
 import sympy as sp
 
-from epicycle.model import FAULT_KINDS, ModelError, ModelOptions, build, expected_dof
+from epicycle.model import ModelError, ModelOptions, build, expected_dof
 from epicycle.model.bodies import Body
 from epicycle.model.reference import default_values
 
@@ -51,8 +51,8 @@ def test_spall_wider_than_ball_spacing_names_the_bearing():
     v = default_values()
     v.update({"p2_outer_spall_depth": 1e-6, "p2_outer_spall_start": 0.0,
               "p2_outer_spall_width": 0.9, "p2_outer_spall_taper": 0.5})
-    with pytest.raises(ValueError, match=r"bearing2: .*spall width 0.9 rad exceeds ball "
-                                         r"spacing 0.7854 rad"):
+    with pytest.raises(ValueError, match=r"bearing2: .*p2_outer_spall_width = 0.9 exceeds "
+                                         r"the ball spacing 0.7854 rad"):
         system.component("bearing2").check_values(v)
 
 
@@ -117,6 +117,8 @@ def test_duplicate_component_name():
 
 
 def test_every_fault_kind_is_expressible_with_distributed_and_localized_together():
+    from epicycle.model.faults import bearing_kinds
+    FAULT_KINDS = bearing_kinds()
     faults = tuple((k, 2) for k in FAULT_KINDS)
     system = build(ModelOptions(faults=faults))
     b = system.component("bearing2")

@@ -1,0 +1,179 @@
+"""Gear tooth faults: a cracked tooth loses a fraction of the mesh stiffness while in mesh.
+
+One registered kind, ``tooth_crack`` (:class:`ToothCrack`), with a structural key
+``gear = "sun" | "planet" | "ring"``.  Its term (:class:`CrackTerm`) multiplies the
+stiffness of one mesh (:class:`~epicycle.model.connections.Mesh`) by
+
+    ``1 - L * Spall(u, w, taper)``,
+
+the Tukey window of :class:`~epicycle.model.symbols.Spall` (``taper = 0``: a
+rectangle), where ``L`` is the fraction of mesh stiffness lost (``stiffness_loss``),
+``w`` the angular width (rad of the cracked gear's rotation relative to the carrier)
+and ``u`` the angle of the cracked tooth past the point where the window opens; the
+tooth is at the mesh's pitch point in the middle of the window.  All angles are in the
+carrier frame (the planets' pitch points sit at ``psi_i``):
+
+* **sun** tooth at ``start`` on the sun: ``u = (th_s - th_c) + start - psi_i + w/2`` on
+  every sun-planet mesh ``i`` (it meets each planet once per sun revolution relative to
+  the carrier: lines at multiples of ``f_s - f_c``, ``N (f_s - f_c)`` in phase);
+* **planet** tooth of planet ``i``: the planet turns at ``th_p - th_c`` relative to the
+  carrier; its tooth meets the ring at the outward pitch point (direction ``psi_i``)
+  and the sun half a revolution later (``psi_i + pi``):
+  ``u = psi_i [+ pi] - (th_p - th_c + start) + w/2`` on ring-planet [sun-planet] mesh
+  ``i`` (lines at multiples of ``f_p - f_c``);
+* **ring** tooth at ``start`` on the ring: ``u = psi_i - (th_r - th_c + start) + w/2``
+  on every ring-planet mesh ``i`` (each planet passes it once per carrier revolution
+  relative to the ring: multiples of ``f_c``).
+
+The mesh force stays ``k(t) delta`` (as for the tabulated stiffness): the loss changes
+the stiffness, not a potential.  The mesh stiffness outputs ``k_sp<i>``/``k_rp<i>``
+(recorded as ``/signals/mesh_stiffness_sun``/``_ring``) include the loss.  The model
+of a crack as a stiffness loss over one tooth's engagement follows Chaari, Fakhfakh &
+Haddar (2009), Eur. J. Mech. A 28, 461-468, and the planetary crack studies built on
+it (e.g. Liang, Zuo & Pandey 2014, Mech. Mach. Theory 76, 20-38), in their simplest
+form: a constant fraction, not a crack-depth-dependent potential-energy integral.
+"""
+
+from __future__ import annotations
+
+import math
+
+import sympy as sp
+
+from .features import FeatureError, FeatureKind, Key, register
+from .symbols import ParamInfo, Spall, param
+
+GEARS = ("sun", "planet", "ring")
+
+
+class CrackTerm:
+    """The stiffness factor a cracked tooth puts on one mesh.
+
+    Parameters
+    ----------
+    prefix : str
+        Prefix of the runtime parameters ``<prefix>_loss`` (1), ``_width`` (rad),
+        ``_start`` (rad), ``_taper`` (1).
+    gear : {"sun", "planet", "ring"}
+    """
+
+    kind = "tooth_crack"
+
+    def __init__(self, prefix: str, gear: str):
+        self.prefix, self.gear = prefix, gear
+        self.name = f"{prefix}"
+        self.params: dict[str, ParamInfo] = {}
+        self.loss = self._p("loss", "1", f"{gear} tooth crack: fraction of mesh stiffness lost "
+                            "while the cracked tooth is in mesh", "nonnegative")
+        self.width = self._p("width", "rad", f"{gear} tooth crack: angular width of the window "
+                             f"({gear} rotation relative to the carrier)", "positive")
+        self.start = self._p("start", "rad", f"{gear} tooth crack: angle of the cracked tooth")
+        self.taper = self._p("taper", "1", f"{gear} tooth crack: Tukey taper of the window",
+                             "nonnegative")
+
+    def _p(self, suffix, unit, doc, domain="any"):
+        sym = param(f"{self.prefix}_{suffix}")
+        self.params[sym.name] = ParamInfo(sym, unit, doc, self.prefix, domain)
+        return sym
+
+    def tooth_angle(self, mesh):
+        """``u`` of the module docstring for ``mesh`` (rad)."""
+        c, psi, w = mesh.carrier.th, mesh.psi, self.width / 2
+        if self.gear == "sun":
+            return (mesh.central.th - c) + self.start - psi + w
+        if self.gear == "ring":
+            return psi - (mesh.central.th - c + self.start) + w
+        side = sp.pi if mesh.kind == "sun" else 0
+        return psi + side - (mesh.planet.th - c + self.start) + w
+
+    def factor(self, mesh):
+        """The mesh-stiffness factor ``1 - L Spall(u, w, taper)`` (dimensionless)."""
+        return 1 - self.loss * Spall(self.tooth_angle(mesh), self.width, self.taper)
+
+
+@register
+class ToothCrack(FeatureKind):
+    """A cracked tooth on the sun, a planet or the ring."""
+
+    name = "tooth_crack"
+    target = "mesh"
+    code = "tc"
+    doc = ("a cracked gear tooth: the meshes it engages lose a fraction of their stiffness "
+           "while it is in mesh (sun: every sun-planet mesh; planet: that planet's two meshes; "
+           "ring: every ring-planet mesh)")
+    keys = (Key("gear", str, "", "the cracked gear", choices=GEARS, structural=True,
+                default="sun"),
+            Key("stiffness_loss", float, "1", "fraction of the mesh stiffness lost while the "
+                "cracked tooth is in mesh", lo=0.0, hi=1.0, lo_open=True, hi_open=True),
+            Key("width", float, "rad", "window width in the cracked gear's rotation relative "
+                "to the carrier; default one tooth's mesh period 2 pi / Z of that gear",
+                default=None, lo=0.0, lo_open=True, hi=2 * math.pi),
+            Key("start", float, "rad", "angle of the cracked tooth on its gear (the window "
+                "is centred on the pitch point when the tooth is there)", default=0.0),
+            Key("taper", float, "1", "Tukey taper of the window (0: the rectangle of a "
+                "constant loss; > 0 smooths its edges)", default=0.0, lo=0.0, hi=1.0))
+
+    def site_planet(self, table, part):
+        return table.get("planet", 1) if part == "planet" else 0
+
+    def on_planet(self, site):
+        return site.part == "planet"
+
+    def check_site(self, site, options):
+        super().check_site(site, options)
+        from .component import ModelError
+        if site.part == "planet" and not 1 <= site.planet <= options.planets:
+            raise ModelError(f"options: fault tooth_crack on planet {site.planet!r}, the model "
+                             f"has planets 1..{options.planets}")
+        if site.part != "planet" and site.planet != 0:
+            raise ModelError(f"options: a {site.part} tooth crack meets every planet: its site "
+                             f"has planet 0, not {site.planet!r}")
+
+    def validate(self, table, ctx):
+        gear = table.get("gear", "sun")
+        if "planet" in table and gear != "planet":
+            raise FeatureError("planet", table["planet"], f"applies to gear = \"planet\" only (a "
+                               f"{gear} tooth meets every planet)")
+        return super().validate(table, ctx)
+
+    def resolve(self, table, ctx):
+        out = super().resolve(table, ctx)
+        if out.get("width") is None:
+            z = ctx.teeth.get(out["gear"])
+            if z is None:
+                raise FeatureError("width", None, f"needs the {out['gear']}'s tooth number for "
+                                   "its default (give width)")
+            out["width"] = 2 * math.pi / z
+        return out
+
+    def check(self, values, ctx):
+        z = ctx.teeth.get(values["gear"])
+        if z is not None and values["width"] >= 2 * math.pi / z * 3:
+            raise FeatureError("width", values["width"], f"must be below three tooth periods "
+                               f"of the {values['gear']} ({3 * 2 * math.pi / z:.4g} rad): a crack "
+                               "acts on one tooth's engagement")
+
+    def prefix(self, site):
+        return f"p{site.planet}_tooth_crack" if site.part == "planet" else \
+            f"{site.part}_tooth_crack"
+
+    def tag(self, site):
+        return f"tc{site.part[0]}{site.planet if site.part == 'planet' else ''}"
+
+    def parameter_values(self, site, values, options):
+        pre = self.prefix(site)
+        if values is None:   # the variant carries the term, the scenario no crack: factor 1
+            return {f"{pre}_loss": 0.0, f"{pre}_width": 0.1, f"{pre}_start": 0.0,
+                    f"{pre}_taper": 0.0}
+        return {f"{pre}_loss": values["stiffness_loss"], f"{pre}_width": values["width"],
+                f"{pre}_start": values["start"], f"{pre}_taper": values["taper"]}
+
+    def attach(self, site, handles, options):
+        term = CrackTerm(self.prefix(site), site.part)
+        for mesh in handles.meshes:
+            hit = (site.part == "sun" and mesh.kind == "sun") \
+                or (site.part == "ring" and mesh.kind == "ring") \
+                or (site.part == "planet" and mesh.planet is handles.planets[site.planet - 1])
+            if hit:
+                mesh.add_fault(term)
+        return [term]
