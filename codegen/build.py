@@ -6,8 +6,9 @@ Usage::
     python codegen/build.py --planets 4 --balls 9 --support ball --fault outer_spall:1
     python codegen/build.py --docs-only     # only the derived-equation pages in docs/
 
-A variant is keyed by a content hash (:mod:`epicycle.codegen.cache`); an unchanged
-variant is loaded from ``generated/`` without any derivation.
+A variant is keyed by a content hash of its sources (:mod:`epicycle.codegen.cache`); an
+unchanged variant is loaded from ``generated/`` without any derivation, and a variant
+whose derived code did not change is derived again but not recompiled.
 """
 
 from __future__ import annotations
@@ -120,41 +121,76 @@ def _load(folder: Path, module: str):
 
 
 def variant_name(options: ModelOptions, use_cse: bool = True, hashes=None) -> tuple[str, str]:
+    """``(tag, source key)`` of a variant: the key covers the options and every source
+    file (:func:`epicycle.codegen.cache.variant_hash`)."""
     h = variant_hash(options.as_dict(), hashes, cse=use_cse)
-    return f"ep_{options.tag}{'' if use_cse else '_nocse'}_{h[:10]}", h
+    return f"ep_{options.tag}{'' if use_cse else '_nocse'}", h
+
+
+def _say(progress, text):
+    if progress:
+        print(f"epicycle: {text}", file=sys.stderr, flush=True)
 
 
 def get_variant(options: ModelOptions | None = None, *, rebuild: bool = True, use_cse=True,
-                verbose: bool = False) -> CompiledModel:
+                verbose: bool = False, progress: bool | None = None) -> CompiledModel:
     """Load the compiled variant for ``options``, building it when needed.
+
+    A source key attached to a built module loads it without any derivation.  Otherwise
+    the variant is derived and printed; if its code hash names a module already built
+    (the edit did not change what this variant compiles) that module is attached to the
+    new key and loaded, else it is compiled (:mod:`epicycle.codegen.cache`).
 
     Parameters
     ----------
     rebuild : bool
         If False and the variant is missing or stale, raise :class:`StaleModuleError`
         instead of building.
+    progress : bool, optional
+        Say on stderr what a build on demand is doing (derive, compile: up to a minute);
+        default: when stderr is a terminal or ``verbose``.
     """
+    from epicycle.codegen.cache import attach, attached_module
     from epicycle.codegen.compile import compile_variant
     from epicycle.codegen.generate import generate, write
     from epicycle.model import build as build_model
 
     options = options or ModelOptions()
     options.check()
+    if progress is None:
+        progress = verbose or sys.stderr.isatty()
     hashes = file_hashes()
-    module, h = variant_name(options, use_cse, hashes)
+    tag, key = variant_name(options, use_cse, hashes)
     root = generated_dir()
-    folder = root / module
-    so = folder / f"{module}{sysconfig.get_config_var('EXT_SUFFIX')}"
-    if so.exists() and (folder / "meta.json").exists():
-        meta = json.loads((folder / "meta.json").read_text())
-        return CompiledModel(_load(folder, module), meta, folder)
+    ext = sysconfig.get_config_var("EXT_SUFFIX")
+    module = attached_module(key, root)
+    if module and (root / module / f"{module}{ext}").exists() \
+            and (root / module / "meta.json").exists():
+        meta = json.loads((root / module / "meta.json").read_text())
+        return CompiledModel(_load(root / module, module), meta, root / module)
     if not rebuild:
         raise StaleModuleError(f"no up-to-date build of variant {options.tag} "
-                               f"(expected {folder}); run `python codegen/build.py`")
+                               f"(source key {key[:10]} not in {root / 'keys'}); run "
+                               "`python codegen/build.py`")
     t_start = time.perf_counter()
+    _say(progress, f"variant {options.tag}: sources changed or not built; deriving the "
+         "equations and Jacobian ...")
     system = build_model(options)
-    src = generate(system, model_hash=h, file_hashes=hashes, use_cse=use_cse, module=module)
+    src = generate(system, model_hash=key, file_hashes=hashes, use_cse=use_cse)
     timings = dict(src.timings)
+    module = src.module
+    folder = root / module
+    so = folder / f"{module}{ext}"
+    if so.exists() and (folder / "meta.json").exists() \
+            and json.loads((folder / "meta.json").read_text()).get("code_hash") == src.meta["code_hash"]:
+        attach(key, module, folder, src.meta, hashes)   # same code: no recompilation
+        timings["total"] = time.perf_counter() - t_start
+        _say(progress, f"variant {options.tag}: derived code unchanged, {module} reused "
+             f"(not recompiled; {timings['total']:.1f} s)")
+        meta = json.loads((folder / "meta.json").read_text())
+        return CompiledModel(_load(folder, module), meta, folder, timings)
+    _say(progress, f"variant {options.tag}: derived in {time.perf_counter() - t_start:.1f} s; "
+         f"compiling {module} (about 10-60 s) ...")
     root.mkdir(parents=True, exist_ok=True)
     tmp = root / f".tmp-{module}-{os.getpid()}"
     if tmp.exists():
@@ -165,16 +201,34 @@ def get_variant(options: ModelOptions | None = None, *, rebuild: bool = True, us
         os.rename(tmp, folder)  # atomic: concurrent builders never see half a folder
     except OSError:
         shutil.rmtree(tmp, ignore_errors=True)  # another process finished first
+    attach(key, module, folder, None, hashes)
     timings["total"] = time.perf_counter() - t_start
     size = sum((folder / f).stat().st_size for f in src.files)
     timings["generated source bytes"] = size
     meta = json.loads((folder / "meta.json").read_text())
+    _say(progress and not verbose, f"variant {options.tag}: built {module} in "
+         f"{timings['total']:.1f} s")
     if verbose:
         print(f"built {module} in {timings['total']:.1f} s ({size / 1024:.0f} KiB of source)")
         for k, v in timings.items():
             if k not in ("total", "generated source bytes"):
                 print(f"    {k:32s} {v:7.2f} s")
     return CompiledModel(_load(folder, module), meta, folder, timings)
+
+
+def compile_source(src, folder: Path):
+    """Write, compile and attach a generated source (:func:`epicycle.codegen.generate.generate`)
+    into ``folder`` and load it; for systems assembled by hand (tests, experiments).  The
+    module is attached to the key of the current sources, so that it imports as fresh."""
+    from epicycle.codegen.cache import attach
+    from epicycle.codegen.compile import compile_variant
+    from epicycle.codegen.generate import write
+    folder = Path(folder)
+    write(src, folder)
+    compile_variant(folder, src.module)
+    attach(variant_hash(src.meta["options"], file_hashes(), cse=src.meta["cse"]), src.module,
+           folder)
+    return _load(folder, src.module)
 
 
 def _parse_fault(text: str):

@@ -1,12 +1,24 @@
 """Content hashes, the generated-code folder, and the staleness check.
 
-A variant's key hashes: every Python source under ``model/`` and ``codegen/`` (found by
-glob, so that a new module is never missed), the shared kinematics
-(``epicycle/kinematics.py``, which the bearing's cage and spin angles come from), the
-templates, the generator version, the numpy version (the wrapper uses numpy's C API) and
-the variant's structural options.  The per-file
-hashes are kept in the variant's ``meta.json`` so that a stale module can say which file
-changed.
+Two hashes, so that nothing stale ever runs and nothing unchanged is recompiled:
+
+* the **source key** (:func:`variant_hash`) of a variant hashes every Python source under
+  ``model/`` and ``codegen/`` (found by glob, so that a new module is never missed),
+  the shared kinematics (``epicycle/kinematics.py``), the templates, the generator and
+  numpy versions and the variant's structural options.  ``generated/keys/<key>.json``
+  names the compiled module built (or found) for it: a lookup without any derivation.
+* the **code hash** (:func:`code_hash`) hashes what is compiled: the printed kernels, the
+  metadata the wrapper exposes, the options and the code generator's own sources
+  (``codegen/``, templates, compiler flags).  It names the module
+  (``ep_<tag>_<code hash[:10]>``).  After an edit the source key changes, the variant is
+  derived again, and if its code hash is that of a module already built, that module is
+  attached to the new key without recompiling (an edit to a component the variant does
+  not use, a comment, a docstring).
+
+Every generated module checks itself on import (:func:`check_fresh`): its compiled-in
+code hash must match its ``meta.json``, and the current sources' key must be attached to
+it; otherwise :class:`StaleModuleError` names the files that changed since it was last
+attached.
 """
 
 from __future__ import annotations
@@ -54,6 +66,55 @@ def variant_hash(options: dict, hashes: dict | None = None, cse: bool = True) ->
     return hashlib.sha256(blob.encode()).hexdigest()
 
 
+def code_hash(code: dict) -> str:
+    """Hash of what a variant compiles: ``code`` (printed kernels and wrapper metadata,
+    from :func:`epicycle.codegen.generate.generate`) plus the code generator's sources."""
+    import numpy
+    gen = {k: v for k, v in file_hashes().items() if k.startswith("codegen/")}
+    blob = json.dumps({"code": code, "codegen": gen, "generator": GENERATOR_VERSION,
+                       "numpy": numpy.__version__}, sort_keys=True, default=str)
+    return hashlib.sha256(blob.encode()).hexdigest()
+
+
+def key_path(key: str, root: Path | None = None) -> Path:
+    """``generated/keys/<source key>.json``: the module attached to a source key."""
+    return (root or generated_dir()) / "keys" / f"{key}.json"
+
+
+def attached_module(key: str, root: Path | None = None) -> str | None:
+    """The module name attached to a source key, or None."""
+    try:
+        return json.loads(key_path(key, root).read_text())["module"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def attach(key: str, module: str, folder: Path, meta: dict | None = None,
+           hashes: dict | None = None) -> None:
+    """Attach ``module`` (built in ``folder``) to the source key ``key``.
+
+    ``meta``: the freshly generated metadata (parameter docs and units may have changed
+    while the code did not); it replaces the folder's meta.json, keeping its build
+    timings and every source key attached before."""
+    path = folder / "meta.json"
+    old = json.loads(path.read_text())
+    new = dict(meta or old)
+    new["source_keys"] = sorted(set(old.get("source_keys", [])) | {key})
+    new["file_hashes"] = hashes if hashes is not None else new.get("file_hashes", {})
+    for k in ("timings", "compiled"):
+        if k in old:
+            new[k] = old[k]
+    _write_atomic(path, json.dumps(new, indent=1))
+    _write_atomic(key_path(key, folder.parent), json.dumps({"module": module}))
+
+
 def generated_dir() -> Path:
     """Where variants are built: ``$EPICYCLE_GENERATED_DIR`` or the repo's ``generated/``."""
     env = os.environ.get("EPICYCLE_GENERATED_DIR")
@@ -62,22 +123,30 @@ def generated_dir() -> Path:
     return _ROOT / "generated"
 
 
-def check_fresh(module_name: str, module_file: str, model_hash: str) -> None:
-    """Raise :class:`StaleModuleError` if a generated module's sources changed.
+def check_fresh(module_name: str, module_file: str, compiled_hash: str) -> None:
+    """Raise :class:`StaleModuleError` if a generated module does not match the sources.
 
-    Called by every generated module when it is imported.
+    Called by every generated module when it is imported: its compiled-in code hash
+    must be its meta.json's, and the key of the current sources (for its options) must
+    be attached to it (:func:`attach`).
     """
-    meta_path = Path(module_file).resolve().parent / "meta.json"
+    folder = Path(module_file).resolve().parent
+    meta_path = folder / "meta.json"
     try:
         meta = json.loads(meta_path.read_text())
     except (OSError, ValueError) as exc:
         raise StaleModuleError(f"{module_name}: cannot read {meta_path} ({exc}); "
                                f"run `{REBUILD_COMMAND}`") from None
+    if meta.get("code_hash") != compiled_hash:
+        raise StaleModuleError(f"generated module {module_name}: meta.json does not belong to "
+                               f"the compiled module (code hash); run `{REBUILD_COMMAND}`")
     current = file_hashes()
-    recorded = meta.get("file_hashes", {})
-    changed = sorted(k for k in set(current) | set(recorded) if current.get(k) != recorded.get(k))
-    if changed or meta.get("model_hash") != model_hash:
+    key = variant_hash(meta.get("options", {}), current, cse=meta.get("cse", True))
+    if attached_module(key, folder.parent) != module_name:
+        recorded = meta.get("file_hashes", {})
+        changed = sorted(k for k in set(current) | set(recorded)
+                         if current.get(k) != recorded.get(k))
         raise StaleModuleError(
-            f"generated module {module_name} is stale: {', '.join(changed) or 'meta.json'} "
+            f"generated module {module_name} is stale: {', '.join(changed) or 'its key'} "
             f"changed since it was built; run `{REBUILD_COMMAND}` (or load it with "
             "rebuild=True)")

@@ -6,6 +6,6 @@ extensions = ["myst_parser"]
 myst_enable_extensions = ["dollarmath", "amsmath"]
 source_suffix = {".md": "markdown"}
 master_doc = "index"
-exclude_patterns = ["_build"]
+exclude_patterns = ["_build", "derived/variants"]  # epicycle document output
 html_theme = "alabaster"
 suppress_warnings = ["myst.header"]

@@ -207,3 +207,22 @@ def planetary_frequencies(f_carrier: float, z_ring: int, z_planet: int, d_ball: 
         f_c=abs(f_carrier), f_o=abs(sp_.planet), f_o_c=abs(sp_.planet_rel), f_cg_c=b.cage,
         f_b_c=b.ball_spin, bpfo_c=b.bpfo, bpfi_c=b.bpfi, bsf2_c=b.bsf2,
         f_mesh=abs(z_ring * (f_carrier - f_ring)), f_s_c=abs(sp_.sun_rel))
+
+
+def gear_fault_frequencies(freqs, planets: int) -> dict:
+    """Tooth-fault frequencies of a planetary in the carrier frame (Hz).
+
+    ``freqs``: a :class:`PlanetaryFrequencies` or its :meth:`~PlanetaryFrequencies.as_dict`.
+
+    * ``sun_tooth_c = N (f_s - f_c)``: a sun tooth meets each of the ``N`` planets once per
+      sun revolution relative to the carrier (equally spaced planets: in turn, ``N`` times);
+    * ``planet_tooth_c = f_p - f_c`` (``f_o^c``): a planet tooth meets its sun and its ring
+      once each per planet revolution relative to the carrier;
+    * ``ring_tooth_c = N f_c``: each planet passes a ring tooth once per carrier revolution
+      (fixed ring).
+    """
+    f = freqs.as_dict() if hasattr(freqs, "as_dict") else dict(freqs)
+    if not (isinstance(planets, int) and planets >= 1):
+        raise ValueError(f"planets = {planets!r} must be an integer >= 1")
+    return {"sun_tooth_c": planets * f["f_s_c"], "planet_tooth_c": f["f_o_c"],
+            "ring_tooth_c": planets * f["f_c"]}

@@ -493,6 +493,8 @@ def planetary_specs(freqs: PlanetaryFrequencies | dict, n_planets: int, *, frame
     if not (isinstance(n_planets, int) and n_planets >= 1):
         raise ValueError(f"planets = {n_planets!r} must be an integer >= 1")
     fixed = ((fr["f_c"], 1, False),) if frame == "fixed" else ()
+    from epicycle.kinematics import gear_fault_frequencies
+    gear = gear_fault_frequencies(fr, n_planets)   # one source of the tooth-fault rates
     K = harmonics
     specs = [
         FaultSpec("inner", fr["bpfi_c"], 0.0, K, 0, extra=fixed, needs_reference=True,
@@ -505,18 +507,18 @@ def planetary_specs(freqs: PlanetaryFrequencies | dict, n_planets: int, *, frame
         FaultSpec("ball", fr["bsf2_c"], fr["f_cg_c"], K, 2,
                   extra=((fr["f_cg_c"], 3, True),) + fixed, required=True, half_orders=True),
         # gears are positive drives: their lines do not slip
-        FaultSpec("sun_tooth", n_planets * fr["f_s_c"], fr["f_s_c"], K, 1, extra=fixed,
+        FaultSpec("sun_tooth", gear["sun_tooth_c"], fr["f_s_c"], K, 1, extra=fixed,
                   slip=False),
         # the outer race turns with the planet: an outer-race defect passing the load zone
         # makes the same k f_o^c, so a planet tooth cannot be confirmed beside it
-        FaultSpec("planet_tooth", fr["f_o_c"], 0.0, 2 * K, 0, extra=fixed, slip=False,
+        FaultSpec("planet_tooth", gear["planet_tooth_c"], 0.0, 2 * K, 0, extra=fixed, slip=False,
                   masked_by=("outer",)),
         # fixed frame: the ring tooth's lines k N f_c are the planet pass of the healthy
         # machine and also lines of any fault on one planet (its window turns at f_c):
         # only a rise of k N f_c over a healthy reference, without the carrier harmonics
         # between them rising too (those are carrier_rotation's own), tells a ring tooth;
         # its +/- f_c sidebands would be those in-between harmonics, so it has none there
-        FaultSpec("ring_tooth", n_planets * fr["f_c"], fr["f_c"], K,
+        FaultSpec("ring_tooth", gear["ring_tooth_c"], fr["f_c"], K,
                   0 if frame == "fixed" else 1, slip=False, needs_reference=frame == "fixed"),
         FaultSpec("mesh", fr["f_mesh"], fr["bpfi_c"], 2, 2, extra=fixed, reference=True,
                   slip=False),

@@ -76,9 +76,10 @@ class Fault:
     kind = ""
     location = ""  # "inner" | "outer" | "ball"
 
-    def __init__(self, prefix: str, n_balls: int):
+    def __init__(self, prefix: str, n_balls: int, tex_label: str = ""):
         self.prefix = check_identifier(prefix, "fault prefix")
         self.n_balls = n_balls
+        self.tex_label = tex_label
         self.params: dict[str, ParamInfo] = {}
 
     @property
@@ -86,9 +87,11 @@ class Fault:
         """The term's name: its parameter prefix (``p<planet>_<kind>``)."""
         return self.prefix
 
-    def _p(self, suffix, unit, doc):
+    def _p(self, suffix, unit, doc, tex=""):
         sym = param(f"{self.prefix}_{suffix}")
-        self.params[sym.name] = ParamInfo(sym, unit, doc, self.name)
+        if tex and self.tex_label:
+            tex = f"{tex}^{{({self.tex_label})}}"
+        self.params[sym.name] = ParamInfo(sym, unit, doc, self.name, tex=tex)
         return sym
 
     def approach_term(self, j, phi, theta_o, theta_b):  # pragma: no cover - abstract
@@ -118,8 +121,8 @@ class Waviness(Fault):
     balls also ``<prefix>_mask<j>`` (1).
     """
 
-    def __init__(self, prefix, n_balls, location, harmonics=1):
-        super().__init__(prefix, n_balls)
+    def __init__(self, prefix, n_balls, location, harmonics=1, tex_label=""):
+        super().__init__(prefix, n_balls, tex_label)
         if location not in ("inner", "outer", "ball"):
             raise ModelError(f"{prefix}: waviness location {location!r} unknown")
         if not isinstance(harmonics, int) or harmonics < 1:
@@ -127,12 +130,12 @@ class Waviness(Fault):
         self.location = location
         self.kind = f"{location}_waviness"
         self.harmonics = harmonics
-        self.amp0 = self._p("amp0", "m", "waviness initial amplitude Pi_0")
-        self.amp = self._p("amp", "m", "waviness amplitude Pi_p")
-        self.order = self._p("order", "1", "number of waviness lobes N")
-        self.phases = [self._p(f"phase{l}", "rad", f"phase of waviness harmonic {l}")
-                       for l in range(1, harmonics + 1)]
-        self.mask = ([self._p(f"mask{j}", "1", f"1 if ball {j} is wavy, else 0")
+        self.amp0 = self._p("amp0", "m", "waviness initial amplitude Pi_0", r"\Pi_0")
+        self.amp = self._p("amp", "m", "waviness amplitude Pi_p", r"\Pi_p")
+        self.order = self._p("order", "1", "number of waviness lobes N", "N")
+        self.phases = [self._p(f"phase{l}", "rad", f"phase of waviness harmonic {l}",
+                               rf"\alpha_{{{l}}}") for l in range(1, harmonics + 1)]
+        self.mask = ([self._p(f"mask{j}", "1", f"1 if ball {j} is wavy, else 0", rf"\beta_{{{j}}}")
                       for j in range(1, n_balls + 1)] if location == "ball" else None)
 
     def _series(self, u):
@@ -183,17 +186,19 @@ class LocalSpall(Fault):
     Tukey ratio), balls also ``<prefix>_mask<j>``.
     """
 
-    def __init__(self, prefix, n_balls, location):
-        super().__init__(prefix, n_balls)
+    def __init__(self, prefix, n_balls, location, tex_label=""):
+        super().__init__(prefix, n_balls, tex_label)
         if location not in ("inner", "outer", "ball"):
             raise ModelError(f"{prefix}: spall location {location!r} unknown")
         self.location = location
         self.kind = f"{location}_spall"
-        self.depth = self._p("depth", "m", "spall depth C_d")
-        self.start = self._p("start", "rad", "angular position of the spall's leading edge")
-        self.width = self._p("width", "rad", "angular width of the spall")
-        self.taper = self._p("taper", "1", "Tukey taper ratio of the depth profile")
-        self.mask = ([self._p(f"mask{j}", "1", f"1 if ball {j} carries the spall, else 0")
+        self.depth = self._p("depth", "m", "spall depth C_d", "C_d")
+        self.start = self._p("start", "rad", "angular position of the spall's leading edge",
+                             r"\phi_s")
+        self.width = self._p("width", "rad", "angular width of the spall", r"\Delta\phi")
+        self.taper = self._p("taper", "1", "Tukey taper ratio of the depth profile", "r_T")
+        self.mask = ([self._p(f"mask{j}", "1", f"1 if ball {j} carries the spall, else 0",
+                              rf"\beta_{{{j}}}")
                       for j in range(1, n_balls + 1)] if location == "ball" else None)
 
     def approach_term(self, j, phi, theta_o, theta_b):
@@ -309,11 +314,11 @@ class _BearingKind(FeatureKind):
         if "ball" in values and ctx.n_balls is not None and not values["ball"] <= ctx.n_balls:
             raise FeatureError("ball", values["ball"], f"must be in 1..{ctx.n_balls}")
 
-    def make_term(self, prefix, options):
-        return self.term(prefix, options.balls, self.location)
+    def make_term(self, prefix, options, tex_label=""):
+        return self.term(prefix, options.balls, self.location, tex_label=tex_label)
 
     def attach(self, site, handles, options):
-        term = self.make_term(self.prefix(site), options)
+        term = self.make_term(self.prefix(site), options, self.tex_label(site))
         handles.bearings[site.planet - 1].add_fault(term)
         return [term]
 
@@ -339,8 +344,8 @@ class _WavinessKind(_BearingKind):
             Key("order", float, "1", "number of waviness lobes N", lo=1.0, whole=True),
             Key("phase", float, "rad", "phase alpha_l of every waviness harmonic", default=0.0))
 
-    def make_term(self, prefix, options):
-        return Waviness(prefix, options.balls, self.location, options.harmonics)
+    def make_term(self, prefix, options, tex_label=""):
+        return Waviness(prefix, options.balls, self.location, options.harmonics, tex_label)
 
     def check(self, values, ctx):
         super().check(values, ctx)

@@ -245,6 +245,11 @@ class FeatureKind:
     def tag(self, site: FaultSite) -> str:
         return f"{self.code}{site.part[:1]}{site.planet}"
 
+    def tex_label(self, site: FaultSite) -> str:
+        """Superscript of the site's parameters in the derived pages: ``1,\\mathrm{os}``."""
+        where = [str(site.planet)] if self.on_planet(site) else []
+        return ",".join(where + [r"\mathrm{" + (site.part or self.code) + "}"])
+
     def prefix(self, site: FaultSite) -> str:
         """Prefix of the site's runtime parameter names."""
         return f"p{site.planet}_{site.kind}"

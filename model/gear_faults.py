@@ -59,21 +59,24 @@ class CrackTerm:
 
     kind = "tooth_crack"
 
-    def __init__(self, prefix: str, gear: str):
-        self.prefix, self.gear = prefix, gear
+    def __init__(self, prefix: str, gear: str, tex_label: str = ""):
+        self.prefix, self.gear, self.tex_label = prefix, gear, tex_label
         self.name = f"{prefix}"
         self.params: dict[str, ParamInfo] = {}
         self.loss = self._p("loss", "1", f"{gear} tooth crack: fraction of mesh stiffness lost "
-                            "while the cracked tooth is in mesh", "nonnegative")
+                            "while the cracked tooth is in mesh", "nonnegative", "L")
         self.width = self._p("width", "rad", f"{gear} tooth crack: angular width of the window "
-                             f"({gear} rotation relative to the carrier)", "positive")
-        self.start = self._p("start", "rad", f"{gear} tooth crack: angle of the cracked tooth")
+                             f"({gear} rotation relative to the carrier)", "positive", "w")
+        self.start = self._p("start", "rad", f"{gear} tooth crack: angle of the cracked tooth",
+                             "any", r"\phi_s")
         self.taper = self._p("taper", "1", f"{gear} tooth crack: Tukey taper of the window",
-                             "nonnegative")
+                             "nonnegative", "r_T")
 
-    def _p(self, suffix, unit, doc, domain="any"):
+    def _p(self, suffix, unit, doc, domain, tex):
         sym = param(f"{self.prefix}_{suffix}")
-        self.params[sym.name] = ParamInfo(sym, unit, doc, self.prefix, domain)
+        if self.tex_label:
+            tex = f"{tex}^{{({self.tex_label})}}"
+        self.params[sym.name] = ParamInfo(sym, unit, doc, self.prefix, domain, tex)
         return sym
 
     def tooth_angle(self, mesh):
@@ -157,6 +160,10 @@ class ToothCrack(FeatureKind):
         return f"p{site.planet}_tooth_crack" if site.part == "planet" else \
             f"{site.part}_tooth_crack"
 
+    def tex_label(self, site):
+        return (f"{site.planet}," if site.part == "planet" else "") + \
+            r"\mathrm{" + site.part + "}"
+
     def tag(self, site):
         return f"tc{site.part[0]}{site.planet if site.part == 'planet' else ''}"
 
@@ -169,7 +176,7 @@ class ToothCrack(FeatureKind):
                 f"{pre}_start": values["start"], f"{pre}_taper": values["taper"]}
 
     def attach(self, site, handles, options):
-        term = CrackTerm(self.prefix(site), site.part)
+        term = CrackTerm(self.prefix(site), site.part, self.tex_label(site))
         for mesh in handles.meshes:
             hit = (site.part == "sun" and mesh.kind == "sun") \
                 or (site.part == "ring" and mesh.kind == "ring") \

@@ -89,11 +89,16 @@ class Reference:
         self._g = sp.lambdify(args + list(derived.qdd), out_exprs, modules=mods, cse=True)
         self.n_q = len(derived.q)
 
-    def values(self, y, values: dict, tables, time: float = 0.0):
-        """``(rhs, jacobian_values, outputs)`` as float arrays."""
+    def values(self, y, values: dict, tables, time: float = 0.0, bits: int | None = None):
+        """``(rhs, jacobian_values, outputs)`` as float arrays.
+
+        ``bits``: evaluate at that binary precision instead of ``prec`` digits (53: an
+        evaluation in double precision with sympy's own operation order, which shows how
+        precisely double arithmetic can give each entry at this point)."""
         import numpy as np
         mp = self._mp
-        with mp.workdps(self.prec):
+        ctx = mp.workprec(bits) if bits else mp.workdps(self.prec)
+        with ctx:
             self._tables = [list(map(float, tab)) for tab in tables]
             args = [mp.mpf(float(time))] + [mp.mpf(float(v)) for v in y] + \
                 [mp.mpf(float(values[n])) for n in self.param_names]

@@ -71,6 +71,9 @@ class ParamInfo:
         The values it may take (:data:`DOMAINS`): ``"positive"`` (masses, inertias,
         radii, lengths), ``"nonnegative"`` (stiffness, damping, clearance), ``"acute"``
         (an angle in [0, pi/2) rad, e.g. a pressure or contact angle), ``"any"``.
+    tex : str
+        LaTeX symbol for the derived pages (fault parameters: the paper's symbol with
+        the site as superscript, e.g. ``\\Pi_p^{(1,\\mathrm{ow})}``); empty: from the name.
     """
 
     symbol: sp.Symbol
@@ -78,6 +81,8 @@ class ParamInfo:
     doc: str
     component: str
     domain: str = "any"
+    tex: str = ""
+    """LaTeX of the symbol in the derived pages (empty: from its name, :func:`tex_symbol`)."""
 
     def check(self, value) -> None:
         """Raise ``ValueError`` naming the parameter, the value and its domain's rule."""
@@ -95,6 +100,30 @@ class ParamInfo:
     @property
     def name(self) -> str:
         return self.symbol.name
+
+
+GREEK = {"alpha", "beta", "gamma", "delta", "epsilon", "zeta", "eta", "theta", "kappa",
+         "lambda", "mu", "nu", "xi", "pi", "rho", "sigma", "tau", "phi", "chi", "psi", "omega",
+         "Gamma", "Delta", "Theta", "Lambda", "Pi", "Sigma", "Phi", "Psi", "Omega"}
+
+
+def tex_symbol(name: str) -> str:
+    """Readable LaTeX of a parameter or coordinate name: the part before the first ``_``
+    is the base (Greek names as letters, ``th`` as theta), the rest a roman subscript with
+    its underscores kept as commas: ``k_sp`` -> ``k_{\\mathrm{sp}}``, ``omega_ref`` ->
+    ``\\omega_{\\mathrm{ref}}``, ``rb_s`` -> ``\\mathrm{rb}_{\\mathrm{s}}``."""
+    base, *subs = name.split("_")
+    if base == "th":
+        base = "theta"
+    if base in GREEK:
+        b = "\\" + base
+    elif len(base) == 1:
+        b = base
+    else:
+        b = r"\mathrm{" + base + "}"
+    if not subs:
+        return b
+    return b + "_{\\mathrm{" + ",".join(subs) + "}}"
 
 
 def param(name: str) -> sp.Symbol:

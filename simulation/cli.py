@@ -25,11 +25,15 @@ def cmd_simulate(args) -> int:
 
 
 def cmd_frequencies(args) -> int:
+    from epicycle.kinematics import gear_fault_frequencies
+
     from .run import frequencies
     from .scenario import load
-    f = frequencies(load(args.scenario))
+    sc = load(args.scenario)
+    f = frequencies(sc)
+    f.update(gear_fault_frequencies(f, sc.data["model"].get("planets", 3)))
     keys = ["f_c", "f_o_c", "f_cg_c", "f_b_c", "bpfo_c", "bpfi_c", "bsf2_c", "f_mesh", "f_o",
-            "f_s_c"]
+            "f_s_c", "sun_tooth_c", "planet_tooth_c", "ring_tooth_c"]
     if args.json:
         print(json.dumps({k: f[k] for k in keys}, indent=1))
         return 0
@@ -37,9 +41,12 @@ def cmd_frequencies(args) -> int:
            "f_cg_c": "cage rel. carrier (eq. 30)", "f_b_c": "ball spin (eq. 31)",
            "bpfo_c": "outer race defect (eq. 32)", "bpfi_c": "inner race defect (eq. 33)",
            "bsf2_c": "ball defect 2 f_b (eq. 34)", "f_mesh": "gear mesh", "f_o":
-           "planet absolute rotation", "f_s_c": "sun rel. carrier (a sun tooth meets a planet)"}
+           "planet absolute rotation", "f_s_c": "sun rel. carrier (a sun tooth meets a planet)",
+           "sun_tooth_c": "sun tooth fault, N (f_s - f_c): it meets the N planets in turn",
+           "planet_tooth_c": "planet tooth fault, f_p - f_c: it meets sun and ring once each",
+           "ring_tooth_c": "ring tooth fault, N f_c: each planet passes it"}
     for k in keys:
-        print(f"{k:8s} {f[k]:10.4f} Hz  {doc[k]}")
+        print(f"{k:14s} {f[k]:10.4f} Hz  {doc[k]}")
     return 0
 
 

@@ -152,7 +152,7 @@ def simulate(sc: scn.Scenario, out_path, *, duration: float | None = None, progr
 
     attrs = {"package_version": epicycle.__version__, "scenario_name": sc.name,
              "scenario_hash": sc.content_hash, "scenario_toml": sc.to_toml(),
-             "model_hash": model.meta["model_hash"], "module": model.meta["module"],
+             "model_hash": model.meta["code_hash"], "module": model.meta["module"],
              "model_options": opts.as_dict(), "fs": float(fs), "run_in": float(run_in),
              "duration": float(dur), "equilibrium": eq, "frequencies": frequencies(sc),
              "recording": plan["info"], "noise_snr_db": "none" if snr is None else float(snr),

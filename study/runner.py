@@ -158,17 +158,24 @@ class ShipVariants(WorkerPlugin):
             return
         root = generated_dir()
         root.mkdir(parents=True, exist_ok=True)
+        import json
+
+        from epicycle.codegen.cache import attach
         for module, blob in self.blobs.items():
-            if (root / module / "meta.json").exists():
-                continue
-            tmp = root / f".ship-{module}-{os.getpid()}"
-            shutil.rmtree(tmp, ignore_errors=True)
-            with zipfile.ZipFile(io.BytesIO(blob)) as z:
-                z.extractall(tmp)
-            try:
-                os.rename(tmp, root / module)   # atomic, as a build's
-            except OSError:
-                shutil.rmtree(tmp, ignore_errors=True)   # another process was first
+            if not (root / module / "meta.json").exists():
+                tmp = root / f".ship-{module}-{os.getpid()}"
+                shutil.rmtree(tmp, ignore_errors=True)
+                with zipfile.ZipFile(io.BytesIO(blob)) as z:
+                    z.extractall(tmp)
+                try:
+                    os.rename(tmp, root / module)   # atomic, as a build's
+                except OSError:
+                    shutil.rmtree(tmp, ignore_errors=True)   # another process was first
+            # the client's source keys name this module here too (a worker with other
+            # sources computes another key and builds its own)
+            meta = json.loads((root / module / "meta.json").read_text())
+            for key in meta.get("source_keys", []):
+                attach(key, module, root / module)
 
 
 def prebuild(scenarios) -> list[str]:

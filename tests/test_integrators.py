@@ -15,10 +15,9 @@ import pytest
 from conftest import ROOT
 from scipy.integrate import solve_ivp
 
-from epicycle.codegen.build import _load
+from epicycle.codegen.build import compile_source
 from epicycle.codegen.cache import file_hashes
-from epicycle.codegen.compile import compile_variant
-from epicycle.codegen.generate import generate, write
+from epicycle.codegen.generate import generate
 from epicycle.model import System
 from epicycle.model.bodies import Body
 from epicycle.model.connections import TranslationalSupport
@@ -46,9 +45,7 @@ def oscillator(tmp_path_factory):
                     name="osc", options={"osc": True})
     folder = tmp_path_factory.mktemp("osc")
     src = generate(system, model_hash="2" * 64, file_hashes=file_hashes(), module="ep_osc_rk")
-    write(src, folder)
-    compile_variant(folder, "ep_osc_rk")
-    mod = _load(folder, "ep_osc_rk")
+    mod = compile_source(src, folder)
     names = [p["name"] for p in src.meta["parameters"]]
     values = {"m_a": M, "k": K, "c": C}
     for n in names:
