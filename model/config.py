@@ -41,15 +41,17 @@ def options_from_table(table: dict, where: str = "[model]") -> ModelOptions:
             raise ConfigError(f"{where}: unknown key {k!r}"
                               + (f"; did you mean {close[0]!r}?" if close else "")
                               + f" (allowed: {sorted(_OPTION_TYPES)})")
-        if k == "faults":
+        if k == "faults":   # fault sites (model/features.py FaultSite)
             if not isinstance(v, list) or not all(
-                    isinstance(f, list) and len(f) == 2 and isinstance(f[0], str)
-                    and isinstance(f[1], int) for f in v):
-                raise ConfigError(f"{where}: faults = {v!r} must be a list of [kind, planet]")
+                    isinstance(f, list) and len(f) in (2, 3) and isinstance(f[0], str)
+                    and isinstance(f[1], int) and not isinstance(f[1], bool)
+                    and (len(f) == 2 or isinstance(f[2], str)) for f in v):
+                raise ConfigError(f"{where}: faults = {v!r} must be a list of [kind, planet] "
+                                  "or [kind, planet, part] (e.g. [\"tooth_crack\", 0, \"sun\"])")
             v = tuple(tuple(f) for f in v)
         kw[k] = v
-    opts = ModelOptions(**kw)
     try:
+        opts = ModelOptions(**kw)
         opts.check()
     except ValueError as exc:
         raise ConfigError(f"{where}: {exc}") from None

@@ -209,10 +209,14 @@ def _faults_page(stamp, system, title="Contact law and fault terms") -> str:
                   "A gear fault multiplies the stiffness of each mesh it engages "
                   "(model/gear_faults.py):", ""]
     for m in meshes:
-        k = _plain(system, m.stiffness())
+        factors = [(rf"\left({latex(e)}\right)" if isinstance(e, sp.Add) else latex(e))
+                   for e in (_plain(system, f) for f in sp.Mul.make_args(m.stiffness()))]
+        eq = [r"\begin{aligned}", rf"k_{{\mathrm{{{m.name}}}}} &= {factors[0]}"]
+        eq += [rf"\\ &\quad \cdot {x}" for x in factors[1:]]   # one factor per line
+        eq.append(r"\end{aligned}")
         lines += [f"- `{m.name}` ({m.kind}-planet mesh of {m.planet.doc}; "
                   + ", ".join(f"{f.kind} `{f.prefix}`" for f in m.faults) + "):", "", "$$",
-                  rf"k_{{\mathrm{{{m.name}}}}} = {latex(k)}", "$$", ""]
+                  *eq, "$$", ""]
     if not terms and not meshes:
         lines += ["This variant has no fault terms.", ""]
     lines += [r"$\mathrm{Tukey}(u, w, r)$ is the Tukey window of width $w$ and taper ratio "

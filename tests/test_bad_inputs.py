@@ -160,6 +160,21 @@ FAULTS = [
      "faults[0].order"),
     ('kind = "inner_waviness"\nplanet = 1\namp0 = 1e-6\norder = 8', "faults[0].amp"),
     ('kind = "inner_spall"\nplanet = 1\ndepth = "deep"\nwidth = 0.05', "faults[0].depth"),
+    ('kind = "outer_spall"\nplanet = 1\ndepth = 1e-5\nwidth = 0.05\nball = 2', "faults[0].ball"),
+    # gear tooth cracks (model/gear_faults.py): the registry's rules, named by key
+    ('kind = "tooth_crack"\ngear = "sun"\nstiffness_loss = 1.5', "faults[0].stiffness_loss"),
+    ('kind = "tooth_crack"\ngear = "sun"\nstiffness_loss = 0.0', "faults[0].stiffness_loss"),
+    ('kind = "tooth_crack"\ngear = "sun"', "faults[0].stiffness_loss"),
+    ('kind = "tooth_crack"\ngear = "moon"\nstiffness_loss = 0.3', "faults[0].gear"),
+    ('kind = "tooth_crack"\ngear = 1\nstiffness_loss = 0.3', "faults[0].gear"),
+    ('kind = "tooth_crack"\ngear = "sun"\nplanet = 2\nstiffness_loss = 0.3', "faults[0].planet"),
+    ('kind = "tooth_crack"\ngear = "planet"\nplanet = 4\nstiffness_loss = 0.3',
+     "faults[0].planet"),
+    ('kind = "tooth_crack"\ngear = "ring"\nstiffness_loss = 0.3\nwidth = 0', "faults[0].width"),
+    ('kind = "tooth_crack"\ngear = "ring"\nstiffness_loss = 0.3\nwidth = 3.0', "faults[0].width"),
+    ('kind = "tooth_crack"\ngear = "sun"\nstiffness_loss = 0.3\ntaper = -1', "faults[0].taper"),
+    ('kind = "tooth_crack"\ngear = "sun"\nstiffnes_loss = 0.3', "did you mean 'stiffness_loss'"),
+    ('kind = "tooth_crak"\ngear = "sun"\nstiffness_loss = 0.3', "did you mean 'tooth_crack'"),
 ]
 
 SENSORS = [
@@ -333,8 +348,13 @@ def _cases():
     # model
     for args, needle in [(["--planets", "0"], "planets"), (["--balls", "1"], "balls"),
                          (["--fault", "bogus:1"], "bogus"), (["--fault", "outer_spall:9"], "9"),
+                         (["--fault", "tooth_crack:1"], "gear"),
+                         (["--fault", "tooth_crack:moon:0"], "moon"),
+                         (["--fault", "tooth_crack:sun:2"], "planet 0"),
                          (["--support", "wheel"], "--support"), (["--planets", "x"], "--planets")]:
         out.append((f"model-{' '.join(args)}", None, ["model", *args], needle))
+        out.append((f"document-{' '.join(args)}", None, ["document", "-o", "{dir}/d", *args],
+                    needle))
     for args, needle in [(["--planets", "0"], "planets"), (["--balls", "1"], "balls"),
                          (["--fault", "bogus:1"], "bogus"), (["--planets", "two"], "--planets")]:
         out.append((f"build-{' '.join(args)}", None, ["build", *args], needle))

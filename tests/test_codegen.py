@@ -137,13 +137,6 @@ def random_state(system, rng, values=None):
     return y
 
 
-def _close(got, ref):
-    scale = np.max(np.abs(ref)) if np.size(ref) else 0.0
-    err = np.abs(got - ref)
-    tol = 1e-10 * np.abs(ref) + 1e-13 * scale
-    return bool(np.all(err <= tol)), float(np.max(err / (np.abs(ref) + 1e-13 * scale + 1e-300)))
-
-
 VARIANTS = {
     "1 planet, 3 balls, every fault kind, Omega = state": (
         ModelOptions(planets=1, balls=3, faults=ALL, table_size=16), 200),
@@ -331,14 +324,26 @@ def test_cse_and_no_cse_give_the_same_numbers(rng):
     a = get_variant(opts, use_cse=True)
     b = get_variant(opts, use_cse=False)
     system = build(opts)
-    for _ in range(50):
+    d = system.derive()
+    jac_keys = sorted(d.jacobian, key=lambda ij: (ij[1], ij[0]))
+    names = {"rhs": [f"d/dt {s}" for s in a.states],
+             "jac_values": [f"d(d/dt {a.states[i]})/d{a.states[j]}" for i, j in jac_keys],
+             "outputs": a.output_names}
+    for point in range(50):
         v, tabs = random_values(system, rng)
         p = a.pack(v, tabs)
         y = random_state(system, rng)
         for f in ("rhs", "jac_values", "outputs"):
+            # two double evaluations in different operation orders: each entry within the
+            # sensitivity-based tolerance of the CSE'd one (as against the reference)
             x1, x2 = getattr(a, f)(0.3, y, p), getattr(b, f)(0.3, y, p)
-            ok, worst = _close(x1, x2)
-            assert ok, (f, worst)
+            tol = SENS_FACTOR * np.maximum(_sensitivity(getattr(a, f), 0.3, y, p, rng),
+                                           _sensitivity(getattr(b, f), 0.3, y, p, rng)) \
+                + ULPS * EPS * np.abs(x1)
+            bad = np.flatnonzero(np.abs(x1 - x2) > tol)
+            assert not bad.size, (f"{f} entry {names[f][bad[0]]} at point {point}: CSE "
+                                  f"{x1[bad[0]]!r}, no CSE {x2[bad[0]]!r}, tolerance "
+                                  f"{tol[bad[0]]:.3e}")
 
 
 SMALL = ModelOptions(planets=1, balls=3, faults=ALL, table_size=16)
