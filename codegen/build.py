@@ -14,12 +14,10 @@ whose derived code did not change is derived again but not recompiled.
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import os
 import shutil
 import sys
-import sysconfig
 import time
 from pathlib import Path
 
@@ -48,9 +46,10 @@ class CompiledModel:
 
     Attributes
     ----------
-    module : module
-        The extension (``rhs``, ``jac``, ``jac_sparse``, ``jac_values``, ``outputs``,
-        ``outputs_many``).
+    module : Kernel
+        The compiled kernel run by the shared runtime (``rhs``, ``rhs_many``, ``jac``,
+        ``jac_sparse``, ``jac_values``, ``outputs``, ``outputs_many``, ``rhs_repeat``,
+        ``RungeKutta``; codegen/templates/runtime.pyx).
     meta : dict
         Contents of ``meta.json`` (states, parameters, tables, outputs, pattern).
     folder : Path
@@ -107,17 +106,27 @@ class CompiledModel:
         return self.output_names.index(name)
 
 
-def _load(folder: Path, module: str):
-    path = folder / f"{module}{sysconfig.get_config_var('EXT_SUFFIX')}"
-    if module in sys.modules:
-        return sys.modules[module]
-    spec = importlib.util.spec_from_file_location(module, path)
-    if spec is None:
-        raise ImportError(f"cannot load {path}")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    sys.modules[module] = mod
-    return mod
+_KERNELS: dict = {}
+
+
+def _load(folder: Path, module: str, progress: bool = False):
+    """The variant's :class:`Kernel` (the shared runtime running ``<module>_kernel.so``),
+    checked fresh against the current sources (:func:`epicycle.codegen.cache.check_fresh`)
+    every time it is loaded anew."""
+    from epicycle.codegen.cache import check_fresh
+    from epicycle.codegen.compile import kernel_path, runtime
+    path = kernel_path(folder, module)
+    if module in _KERNELS:
+        return _KERNELS[module]
+    if not path.exists():
+        raise ImportError(f"cannot load {path}: no such kernel; run `{REBUILD}`")
+    kernel = runtime(progress=progress).Kernel(str(path))
+    check_fresh(module, str(path), kernel.CODE_HASH)
+    _KERNELS[module] = kernel
+    return kernel
+
+
+REBUILD = "python codegen/build.py"
 
 
 def variant_name(options: ModelOptions, use_cse: bool = True, hashes=None) -> tuple[str, str]:
@@ -162,12 +171,12 @@ def get_variant(options: ModelOptions | None = None, *, rebuild: bool = True, us
     hashes = file_hashes()
     tag, key = variant_name(options, use_cse, hashes)
     root = generated_dir()
-    ext = sysconfig.get_config_var("EXT_SUFFIX")
+    from epicycle.codegen.compile import kernel_path
     module = attached_module(key, root)
-    if module and (root / module / f"{module}{ext}").exists() \
+    if module and kernel_path(root / module, module).exists() \
             and (root / module / "meta.json").exists():
         meta = json.loads((root / module / "meta.json").read_text())
-        return CompiledModel(_load(root / module, module), meta, root / module)
+        return CompiledModel(_load(root / module, module, progress), meta, root / module)
     if not rebuild:
         raise StaleModuleError(f"no up-to-date build of variant {options.tag} "
                                f"(source key {key[:10]} not in {root / 'keys'}); run "
@@ -180,7 +189,7 @@ def get_variant(options: ModelOptions | None = None, *, rebuild: bool = True, us
     timings = dict(src.timings)
     module = src.module
     folder = root / module
-    so = folder / f"{module}{ext}"
+    so = kernel_path(folder, module)
     if so.exists() and (folder / "meta.json").exists() \
             and json.loads((folder / "meta.json").read_text()).get("code_hash") == src.meta["code_hash"]:
         attach(key, module, folder, src.meta, hashes)   # same code: no recompilation
@@ -188,9 +197,9 @@ def get_variant(options: ModelOptions | None = None, *, rebuild: bool = True, us
         _say(progress, f"variant {options.tag}: derived code unchanged, {module} reused "
              f"(not recompiled; {timings['total']:.1f} s)")
         meta = json.loads((folder / "meta.json").read_text())
-        return CompiledModel(_load(folder, module), meta, folder, timings)
+        return CompiledModel(_load(folder, module, progress), meta, folder, timings)
     _say(progress, f"variant {options.tag}: derived in {time.perf_counter() - t_start:.1f} s; "
-         f"compiling {module} (about 10-60 s) ...")
+         f"compiling {module} (a few seconds) ...")
     root.mkdir(parents=True, exist_ok=True)
     tmp = root / f".tmp-{module}-{os.getpid()}"
     if tmp.exists():
@@ -213,7 +222,7 @@ def get_variant(options: ModelOptions | None = None, *, rebuild: bool = True, us
         for k, v in timings.items():
             if k not in ("total", "generated source bytes"):
                 print(f"    {k:32s} {v:7.2f} s")
-    return CompiledModel(_load(folder, module), meta, folder, timings)
+    return CompiledModel(_load(folder, module, progress), meta, folder, timings)
 
 
 def compile_source(src, folder: Path):

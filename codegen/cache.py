@@ -15,8 +15,8 @@ Two hashes, so that nothing stale ever runs and nothing unchanged is recompiled:
   attached to the new key without recompiling (an edit to a component the variant does
   not use, a comment, a docstring).
 
-Every generated module checks itself on import (:func:`check_fresh`): its compiled-in
-code hash must match its ``meta.json``, and the current sources' key must be attached to
+Every compiled kernel is checked when it is loaded (:func:`check_fresh`): the code hash
+compiled into it must match its ``meta.json``, and the current sources' key must be attached to
 it; otherwise :class:`StaleModuleError` names the files that changed since it was last
 attached.
 """
@@ -126,8 +126,8 @@ def generated_dir() -> Path:
 def check_fresh(module_name: str, module_file: str, compiled_hash: str) -> None:
     """Raise :class:`StaleModuleError` if a generated module does not match the sources.
 
-    Called by every generated module when it is imported: its compiled-in code hash
-    must be its meta.json's, and the key of the current sources (for its options) must
+    Called whenever a kernel is loaded (:func:`epicycle.codegen.build._load`): the code
+    hash compiled into it must be its meta.json's, and the key of the current sources (for its options) must
     be attached to it (:func:`attach`).
     """
     folder = Path(module_file).resolve().parent

@@ -1,7 +1,9 @@
-"""Compile a written variant folder into an importable extension module.
+"""Compile a written variant's C kernel, and the shared runtime that runs every kernel.
 
-Runs ``cython`` on the wrapper and ``gcc`` on the kernel and the wrapper's C file (in
-parallel), then links them.  No ``os.chdir`` and no ``sys.path`` changes; a failing
+A variant is one ``gcc -shared`` of its kernel (``<module>_kernel.so``); the runtime
+(``codegen/templates/runtime.pyx`` with ``rk.c``: argument checks, ``out=`` entry
+points, the compiled Runge-Kutta loop) is built once per machine by Cython and gcc and
+loads kernels with ``dlopen``.  No ``os.chdir`` and no ``sys.path`` changes; a failing
 step raises :class:`CompileError` with the tool's own output and the file's path.
 """
 
@@ -13,6 +15,8 @@ import sys
 import sysconfig
 import time
 from pathlib import Path
+
+TEMPLATES = Path(__file__).resolve().parent / "templates"
 
 CFLAGS = ["-O3", "-fPIC", "-fno-math-errno", "-std=gnu99"]
 """Compiler flags of every variant (measured: ``bench/bench_flags.py``, docs/performance.md).
@@ -42,9 +46,89 @@ def _run(cmd, what, path):
     return proc
 
 
+KERNEL_SUFFIX = "_kernel.so"
+
+
+def kernel_path(folder: Path, module: str) -> Path:
+    """The compiled kernel of a variant: ``<folder>/<module>_kernel.so``."""
+    return Path(folder) / f"{module}{KERNEL_SUFFIX}"
+
+
 def compile_variant(folder: Path, module: str, cc: str | None = None) -> dict:
-    """Build ``folder/<module><EXT_SUFFIX>``; returns the time of each step (s)."""
+    """Build ``folder/<module>_kernel.so`` (the C kernel alone, run by :func:`runtime`);
+    returns the time of each step (s)."""
     folder = Path(folder)
+    cc = cc or os.environ.get("CC", "gcc")
+    t0 = time.perf_counter()
+    target = kernel_path(folder, module)
+    _run([cc, *CFLAGS, "-shared", f"-I{folder}", str(folder / f"{module}.c"), "-o",
+          str(target), "-lm"], cc, folder / f"{module}.c")
+    return {"gcc compile + link": time.perf_counter() - t0}
+
+
+RUNTIME_SOURCES = ("runtime.pyx", "rk.c", "rk.h")
+_RUNTIME = None
+
+
+def runtime_name() -> str:
+    """``epicycle_runtime_<hash>``: the hash covers the runtime's sources, the compiler
+    flags and the Python, numpy and Cython versions it is built for."""
+    import hashlib
+
+    import Cython
+    import numpy
+    h = hashlib.sha256()
+    for name in RUNTIME_SOURCES:
+        h.update((TEMPLATES / name).read_bytes())
+    h.update(" ".join(CFLAGS + [numpy.__version__, Cython.__version__,
+                                sysconfig.get_config_var("EXT_SUFFIX")]).encode())
+    return f"epicycle_runtime_{h.hexdigest()[:12]}"
+
+
+def runtime(root: Path | None = None, progress: bool = False):
+    """The runtime module (built once into ``<generated>/<runtime_name()>/`` when
+    missing: Cython, gcc, link; an atomic rename, so concurrent builders cannot collide)."""
+    global _RUNTIME
+    import importlib.util
+    import shutil
+
+    from .cache import generated_dir
+    name = runtime_name()
+    if _RUNTIME is not None and _RUNTIME.__name__ == name:
+        return _RUNTIME
+    root = Path(root or generated_dir())
+    folder = root / name
+    so = folder / f"{name}{sysconfig.get_config_var('EXT_SUFFIX')}"
+    if not so.exists():
+        if progress:
+            print("epicycle: building the runtime (once per machine, about 10 s) ...",
+                  file=sys.stderr, flush=True)
+        root.mkdir(parents=True, exist_ok=True)
+        tmp = root / f".tmp-{name}-{os.getpid()}"
+        shutil.rmtree(tmp, ignore_errors=True)
+        tmp.mkdir()
+        for src in RUNTIME_SOURCES:
+            text = (TEMPLATES / src).read_text()
+            (tmp / (f"{name}.pyx" if src == "runtime.pyx" else src)).write_text(text)
+        _build_extension(tmp, name)
+        (tmp / "meta.json").write_text('{"runtime": true}\n')
+        try:
+            os.rename(tmp, folder)
+        except OSError:
+            shutil.rmtree(tmp, ignore_errors=True)   # another process finished first
+    if name in sys.modules:
+        _RUNTIME = sys.modules[name]
+        return _RUNTIME
+    spec = importlib.util.spec_from_file_location(name, so)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    sys.modules[name] = mod
+    _RUNTIME = mod
+    return mod
+
+
+def _build_extension(folder: Path, module: str, cc: str | None = None) -> dict:
+    """Cython and gcc for ``folder/<module>.pyx`` with ``rk.c``: the runtime extension."""
     cc = cc or os.environ.get("CC", "gcc")
     timings = {}
     pyx = folder / f"{module}.pyx"
@@ -58,9 +142,7 @@ def compile_variant(folder: Path, module: str, cc: str | None = None) -> dict:
     np_include = numpy.get_include()
     t0 = time.perf_counter()
     objs, procs = [], []
-    sources = [(folder / f"{module}.c", []), (folder / "rk.c", []),
-               (wrapper_c, ["-Wno-unused-function"])]
-    for src, flags in sources:
+    for src, flags in ((folder / "rk.c", []), (wrapper_c, ["-Wno-unused-function"])):
         obj = src.with_suffix(".o")
         cmd = [cc, *CFLAGS, *flags, f"-I{include}", f"-I{np_include}", f"-I{folder}",
                "-DNPY_NO_DEPRECATED_API=NPY_1_7_API_VERSION", "-c", str(src), "-o", str(obj)]
@@ -73,8 +155,6 @@ def compile_variant(folder: Path, module: str, cc: str | None = None) -> dict:
             raise CompileError(f"{cc} failed for {src} (exit {p.returncode}):\n"
                                f"$ {' '.join(cmd)}\n{out}{err}")
     timings["gcc compile"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
     target = folder / f"{module}{sysconfig.get_config_var('EXT_SUFFIX')}"
     _run([cc, "-shared", *map(str, objs), "-o", str(target), "-lm"], "link", target)
-    timings["link"] = time.perf_counter() - t0
     return timings

@@ -1,4 +1,7 @@
-"""Render the C kernel, its header and the Cython wrapper of one model variant.
+"""Render the C kernel and its header of one model variant.
+
+The kernel is compiled alone into ``<module>_kernel.so`` and run by the shared runtime
+(``codegen/templates/runtime.pyx``, :func:`epicycle.codegen.compile.runtime`).
 
 Three separate steps (PyDy's split): :func:`generate` renders text (no files),
 :func:`write` writes a variant folder, :mod:`epicycle.codegen.compile` compiles it.
@@ -162,10 +165,7 @@ def generate(system, *, model_hash: str, file_hashes: dict, use_cse: bool = True
     files = {
         f"{module}.c": env.get_template("kernel.c.j2").render(**ctx),
         f"{module}.h": env.get_template("kernel.h.j2").render(**ctx),
-        f"{module}.pyx": env.get_template("wrapper.pyx.j2").render(**ctx),
         "support.h": (TEMPLATES / "support.h").read_text(),
-        "rk.h": (TEMPLATES / "rk.h").read_text(),
-        "rk.c": (TEMPLATES / "rk.c").read_text(),
     }
     timings["render templates"] = time.perf_counter() - t0
     meta = {

@@ -91,3 +91,10 @@ void ep_outputs(double t, const double *y, const double *p, double *out)
     out[7] = p[3]*y[6] + p[2]*y[2];
     out[8] = p[3]*y[7] + p[2]*y[3];
 }
+
+/* What the runtime (codegen/templates/runtime.pyx) reads when it loads this kernel. */
+const int ep_abi = 1;
+const long ep_sizes[4] = { 8, 7, 18, 9 };
+const char ep_code_hash[] = "<code hash>";
+const int ep_jac_indices[18] = { 4, 6, 5, 4, 6, 7, 0, 4, 5, 1, 4, 5, 2, 6, 7, 3, 6, 7 };
+const int ep_jac_indptr[9] = { 0, 2, 3, 5, 6, 9, 12, 15, 18 };
