@@ -42,17 +42,27 @@ class LinearPredictionResult:
     kurtosis: np.ndarray = field(default_factory=lambda: np.array([]))
 
 
-def ar_fit(x, order: int) -> ARModel:
-    """Yule-Walker AR fit of order ``order`` (biased autocorrelation, Levinson-Durbin)."""
-    x = _checks.signal(x, "x", min_length=3)
-    if x.ndim != 1:
-        raise ValueError(f"x must be 1-D for an AR fit, got shape {x.shape}")
-    order = _checks.integer(order, "order", 1, x.size - 2)
+def autocorrelation(x, max_lag: int) -> np.ndarray:
+    """Biased autocorrelation ``r[0..max_lag]`` of ``x`` minus its mean (by FFT)."""
     d = x - x.mean()
     n = d.size
     nfft = 1 << int(np.ceil(np.log2(2 * n - 1)))
     spec = np.fft.rfft(d, nfft)
-    r = np.fft.irfft(spec * np.conj(spec), nfft)[:order + 1] / n
+    return np.fft.irfft(spec * np.conj(spec), nfft)[:max_lag + 1] / n
+
+
+def ar_fit(x, order: int, r=None) -> ARModel:
+    """Yule-Walker AR fit of order ``order`` (biased autocorrelation, Levinson-Durbin).
+
+    ``r``: the autocorrelation of ``x`` to at least lag ``order``
+    (:func:`autocorrelation`), when fitting several orders to one signal."""
+    x = _checks.signal(x, "x", min_length=3)
+    if x.ndim != 1:
+        raise ValueError(f"x must be 1-D for an AR fit, got shape {x.shape}")
+    order = _checks.integer(order, "order", 1, x.size - 2)
+    if r is None or len(r) < order + 1:
+        r = autocorrelation(x, order)
+    r = r[:order + 1]
     if r[0] <= 0:
         raise ValueError("x has zero variance; an AR model cannot be fitted")
     a = solve_toeplitz(r[:order], -r[1:order + 1])
@@ -98,8 +108,9 @@ def linear_prediction(x, *, order: int | None = None, orders=None, reference=Non
         raise ValueError("orders is empty")
     kurt = np.empty(orders.size)
     models = []
+    r = autocorrelation(fit_on, int(orders.max()))   # once for every candidate order
     for i, k in enumerate(orders):
-        m = ar_fit(fit_on, int(k))
+        m = ar_fit(fit_on, int(k), r)
         models.append(m)
         kurt[i] = _checks.kurtosis(m.residual(x)[int(k):])
     best = int(np.argmax(kurt))
