@@ -14,6 +14,7 @@ whose derived code did not change is derived again but not recompiled.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import shutil
@@ -159,10 +160,7 @@ def get_variant(options: ModelOptions | None = None, *, rebuild: bool = True, us
         Say on stderr what a build on demand is doing (derive, compile: up to a minute);
         default: when stderr is a terminal or ``verbose``.
     """
-    from epicycle.codegen.cache import attach, attached_module
-    from epicycle.codegen.compile import compile_variant
-    from epicycle.codegen.generate import generate, write
-    from epicycle.model import build as build_model
+    from epicycle.codegen.cache import attached_module
 
     options = options or ModelOptions()
     options.check()
@@ -181,6 +179,37 @@ def get_variant(options: ModelOptions | None = None, *, rebuild: bool = True, us
         raise StaleModuleError(f"no up-to-date build of variant {options.tag} "
                                f"(source key {key[:10]} not in {root / 'keys'}); run "
                                "`python codegen/build.py`")
+    with _build_lock(root, key):
+        # another process (a Dask worker, a parallel test) may have built it meanwhile
+        module = attached_module(key, root)
+        if module and kernel_path(root / module, module).exists():
+            meta = json.loads((root / module / "meta.json").read_text())
+            return CompiledModel(_load(root / module, module, progress), meta, root / module)
+        return _build(options, key, hashes, root, use_cse, verbose, progress)
+
+
+@contextlib.contextmanager
+def _build_lock(root: Path, key: str):
+    """One builder per source key at a time (an advisory ``flock`` on
+    ``<generated>/keys/.lock-<key>``): concurrent processes wait for it, then load its
+    result instead of deriving and compiling the same variant again."""
+    import fcntl
+    path = root / "keys" / f".lock-{key[:20]}"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "a") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+def _build(options, key, hashes, root, use_cse, verbose, progress) -> CompiledModel:
+    """Derive, print and compile (or reuse by code hash) one variant; see get_variant."""
+    from epicycle.codegen.cache import attach
+    from epicycle.codegen.compile import compile_variant, kernel_path
+    from epicycle.codegen.generate import generate, write
+    from epicycle.model import build as build_model
     t_start = time.perf_counter()
     _say(progress, f"variant {options.tag}: sources changed or not built; deriving the "
          "equations and Jacobian ...")

@@ -87,10 +87,10 @@ def runtime_name() -> str:
 
 def runtime(root: Path | None = None, progress: bool = False):
     """The runtime module (built once into ``<generated>/<runtime_name()>/`` when
-    missing: Cython, gcc, link; an atomic rename, so concurrent builders cannot collide)."""
+    missing: Cython, gcc, link, under a lock so that concurrent processes build it once,
+    and renamed into place so that none sees half a folder)."""
     global _RUNTIME
     import importlib.util
-    import shutil
 
     from .cache import generated_dir
     name = runtime_name()
@@ -100,22 +100,15 @@ def runtime(root: Path | None = None, progress: bool = False):
     folder = root / name
     so = folder / f"{name}{sysconfig.get_config_var('EXT_SUFFIX')}"
     if not so.exists():
-        if progress:
-            print("epicycle: building the runtime (once per machine, about 10 s) ...",
-                  file=sys.stderr, flush=True)
+        import fcntl
         root.mkdir(parents=True, exist_ok=True)
-        tmp = root / f".tmp-{name}-{os.getpid()}"
-        shutil.rmtree(tmp, ignore_errors=True)
-        tmp.mkdir()
-        for src in RUNTIME_SOURCES:
-            text = (TEMPLATES / src).read_text()
-            (tmp / (f"{name}.pyx" if src == "runtime.pyx" else src)).write_text(text)
-        _build_extension(tmp, name)
-        (tmp / "meta.json").write_text('{"runtime": true}\n')
-        try:
-            os.rename(tmp, folder)
-        except OSError:
-            shutil.rmtree(tmp, ignore_errors=True)   # another process finished first
+        with open(root / f".lock-{name}", "a") as lock:   # one builder at a time
+            fcntl.flock(lock, fcntl.LOCK_EX)
+            try:
+                if not so.exists():
+                    _build_runtime(root, folder, name, progress)
+            finally:
+                fcntl.flock(lock, fcntl.LOCK_UN)
     if name in sys.modules:
         _RUNTIME = sys.modules[name]
         return _RUNTIME
@@ -125,6 +118,26 @@ def runtime(root: Path | None = None, progress: bool = False):
     sys.modules[name] = mod
     _RUNTIME = mod
     return mod
+
+
+def _build_runtime(root: Path, folder: Path, name: str, progress: bool) -> None:
+    """Cython + gcc of the runtime into a temporary folder, renamed into place."""
+    import shutil
+    if progress:
+        print("epicycle: building the runtime (once per machine, about 10 s) ...",
+              file=sys.stderr, flush=True)
+    tmp = root / f".tmp-{name}-{os.getpid()}"
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir()
+    for src in RUNTIME_SOURCES:
+        text = (TEMPLATES / src).read_text()
+        (tmp / (f"{name}.pyx" if src == "runtime.pyx" else src)).write_text(text)
+    _build_extension(tmp, name)
+    (tmp / "meta.json").write_text('{"runtime": true}\n')
+    try:
+        os.rename(tmp, folder)
+    except OSError:
+        shutil.rmtree(tmp, ignore_errors=True)   # another process finished first
 
 
 def _build_extension(folder: Path, module: str, cc: str | None = None) -> dict:
