@@ -3,7 +3,7 @@
 Measured side by side in one run, on the default 3-planet, 8-ball model with every fault
 kind present:
 
-* generated C kernel through its Cython wrapper (``epicycle.codegen``);
+* generated C kernel through the shared runtime (``epicycle.codegen``);
 * ``sympy.lambdify`` with numpy (the path a user writes first), named functions given
   as Python functions;
 * symengine's LLVM ``Lambdify`` of the same expressions (named functions rewritten as
@@ -102,8 +102,8 @@ def main():
         t_jac = _best(lambda: m.jac_values(0.1, y, p), 5000)
         t_jacd = _best(lambda: m.jac(0.1, y, p), 5000)
         size = sum((m.folder / f).stat().st_size for f in os.listdir(m.folder)
-                   if f.endswith((".c", ".h", ".pyx")) and not f.endswith("_wrap.c"))
-        report.append((f"[{mesh} mesh] generated source size (kernel + wrapper .pyx)",
+                   if f.endswith((".c", ".h")))
+        report.append((f"[{mesh} mesh] generated source size (kernel .c/.h)",
                        f"{size / 1024:.0f} KiB, {m.meta['jacobian']['nnz']} Jacobian nonzeros"))
         report.append((f"[{mesh} mesh] generated rhs per call", f"{t_rhs * 1e6:.2f} us"))
         report.append((f"[{mesh} mesh] generated jacobian per call (CSC values)",

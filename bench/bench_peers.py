@@ -3,7 +3,7 @@
 The same derived expressions (the constant-mesh variant with every fault kind on planet
 1: 70 states, 1017 Jacobian values) through:
 
-* epicycle: the generated C kernel through its Cython wrapper, with and without ``out=``,
+* epicycle: the generated C kernel through the shared runtime, with and without ``out=``,
   and the batched ``rhs_many`` (per state);
 * JiTCODE (``jitcode``) with symengine's CSE passed as helpers, parameters as
   ``control_pars`` (its default compiler flags, ``-Ofast -march=native``);
