@@ -42,7 +42,7 @@ import numpy as np
 from epicycle.kinematics import PlanetaryFrequencies
 
 SYMBOLS = {"f_c": "f_c", "f_o_c": "f_o^c", "f_cg_c": "f_cg^c", "f_b_c": "f_b^c",
-           "bpfi_c": "BPFI^c", "bpfo_c": "BPFO^c", "f_mesh": "f_mesh"}
+           "bpfi_c": "BPFI^c", "bpfo_c": "BPFO^c", "f_mesh": "f_mesh", "f_s_c": "f_s^c"}
 """How each generator is written in a line's formula."""
 
 
@@ -276,6 +276,11 @@ def catalogue(freqs: PlanetaryFrequencies | dict, n_balls: int, faults=(), *,
         if not (math.isfinite(fr[k]) and fr[k] > 0):
             raise ValueError(f"frequency {k} = {fr[k]!r} Hz must be positive and finite")
     gens = {k: fr[k] for k in need}
+    if any(getattr(sig, "location", "") == "gear" for _, sig in faults):
+        if not (math.isfinite(fr.get("f_s_c", math.nan)) and fr.get("f_s_c", 0) > 0):
+            raise ValueError("a gear tooth fault needs the frequency f_s_c (sun relative to "
+                             "the carrier)")
+        gens["f_s_c"] = fr["f_s_c"]
     fmax = b.fmax
     # the range of a free harmonic index: enough to reach fmax whatever the sidebands,
     # mesh harmonics and frame shifts added to it
@@ -330,6 +335,18 @@ def catalogue(freqs: PlanetaryFrequencies | dict, n_balls: int, faults=(), *,
         add(terms, "compliance", "combination", abs(terms[1][1]))
     # ---- faults --------------------------------------------------------------------------
     for name, sig in faults:
+        if sig.location == "gear":   # a tooth fault: k gen, and its mesh sidebands
+            g = sig.generator
+            families[name] = Family(name, f"{sig.gear} tooth fault: the cracked tooth meets "
+                                    f"its meshes once per {SYMBOLS[g]} period: k {SYMBOLS[g]}, "
+                                    f"and c f_mesh +/- k {SYMBOLS[g]}")
+            for k in free(g, 1):
+                add(((g, k),), name, "primary", 0)
+            for c in _span(-b.mesh_order, b.mesh_order):
+                for k in _span(-b.mixing_sidebands, b.mixing_sidebands):
+                    if c and k:
+                        add(((g, k), ("f_mesh", c)), name, "combination", abs(k) + abs(c))
+            continue
         desc, own = _fault_family(sig, gens, n_balls, b, free)
         families[name] = Family(name, desc)
         for terms, order in own:
@@ -534,16 +551,21 @@ def planetary_specs(freqs: PlanetaryFrequencies | dict, n_planets: int, *, frame
 
 
 def fault_signatures(faults, n_balls: int):
-    """``[(kind, LineSignature)]`` of the scenario's planet-bearing faults (``[[faults]]``
-    tables; each kind's signature comes from the registry, model/features.py).  Kinds of
-    other targets (gear tooth faults) have no bearing signature and are left out here;
-    their lines are the gear families of :func:`planetary_specs`."""
+    """``[(name, signature)]`` of the scenario's faults (``[[faults]]`` tables; each
+    kind's signature comes from the registry, model/features.py: a
+    :class:`~epicycle.model.faults.LineSignature` for a bearing fault, a
+    :class:`~epicycle.model.gear_faults.GearLineSignature` for a tooth fault, named
+    ``<gear>_tooth_crack``).  A kind without a line signature is refused by name."""
     from epicycle.model import features
     out = []
     for f in faults:
         kind = features.get(f["kind"])
-        if kind.target == "bearing":
-            out.append((f["kind"], kind.line_signature(f, n_balls)))
+        if not hasattr(kind, "line_signature"):
+            raise ValueError(f"fault kind {f['kind']!r} declares no line signature: the "
+                             "catalogue cannot place its lines")
+        sig = kind.line_signature(f, n_balls)
+        name = f"{sig.gear}_{f['kind']}" if getattr(sig, "location", "") == "gear" else f["kind"]
+        out.append((name, sig))
     return out
 
 

@@ -37,6 +37,7 @@ form: a constant fraction, not a crack-depth-dependent potential-energy integral
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import sympy as sp
 
@@ -44,6 +45,24 @@ from .features import FeatureError, FeatureKind, Key, register
 from .symbols import ParamInfo, Spall, param
 
 GEARS = ("sun", "planet", "ring")
+
+
+@dataclass(frozen=True)
+class GearLineSignature:
+    """Where a gear tooth fault can put lines (the catalogue of :mod:`epicycle.lines`).
+
+    The cracked tooth meets its meshes once per revolution of its gear relative to the
+    carrier, so the stiffness loss is periodic in ``generator`` (a key of
+    :class:`epicycle.kinematics.PlanetaryFrequencies`): sun ``f_s_c``, planet ``f_o_c``,
+    ring ``f_c``; its lines are the harmonics ``k generator`` (with equally spaced
+    planets those at multiples of ``N`` carry most of the power for the sun and the ring,
+    the others remain through the planets' mesh phasing), and their mixing with the mesh
+    harmonics ``c f_mesh +/- k generator``.
+    """
+
+    gear: str
+    generator: str
+    location = "gear"
 
 
 class CrackTerm:
@@ -166,6 +185,11 @@ class ToothCrack(FeatureKind):
 
     def tag(self, site):
         return f"tc{site.part[0]}{site.planet if site.part == 'planet' else ''}"
+
+    def line_signature(self, values: dict, n_balls: int) -> GearLineSignature:
+        """The crack's :class:`GearLineSignature` from its scenario values."""
+        gear = values.get("gear", "sun")
+        return GearLineSignature(gear, {"sun": "f_s_c", "planet": "f_o_c", "ring": "f_c"}[gear])
 
     def parameter_values(self, site, values, options):
         pre = self.prefix(site)

@@ -8,7 +8,8 @@ stiffness loss over one tooth's mesh period):
   frequency from ``epicycle.kinematics`` (sun ``N (f_s - f_c)``, planet ``f_p - f_c``,
   ring ``N f_c``), where a random line would land with a chance of < 0.25 (the
   family's coverage of the spectrum, stated per gear), and much less on the other
-  gears' families;
+  gears' families; its five strongest lines below the catalogue's ``fmax`` are lines of
+  the crack's own family in the scenario's catalogue (``epicycle lines``);
 * in point-sampled records (``oversample = 1``) the recorded mesh stiffness of every
   affected mesh is exactly ``(1 - loss)`` times the crack-free stiffness at the same
   states inside the window the tooth angles of the docstring predict (computed here
@@ -73,6 +74,16 @@ def test_crack_power_sits_on_its_gears_tooth_frequency(gear, healthy, tmp_path):
     for other in {"sun", "planet", "ring"} - {gear}:
         f_o, cov_o = _family_fraction(d, fs, freqs[f"{other}_tooth_c"])
         assert f_o < 0.5 * frac, (gear, other, f_o)
+    # the catalogue (epicycle lines) places the crack's strongest lines in its own family
+    from epicycle.lines import scenario_catalogue
+    cat = scenario_catalogue(sc)
+    spec = np.abs(np.fft.rfft((d - d.mean()) * get_window("hann", len(d))))
+    f = np.fft.rfftfreq(len(d), 1 / fs)
+    peaks = [i for i in range(2, len(spec) - 1) if spec[i] > spec[i - 1]
+             and spec[i] >= spec[i + 1] and f[i] < cat.bounds.fmax]
+    for i in sorted(peaks, key=lambda i: -spec[i])[:5]:
+        ln = cat.explain(f[i], 1.5 * (f[1] - f[0]))
+        assert ln is not None and ln.family == f"{gear}_tooth_crack", (gear, f[i], ln)
     if gear == "sun":   # the issue's number: f_s - f_c = 17.507 Hz in the default gearbox
         assert freqs["sun_tooth_c"] / 3 == pytest.approx(17.507, abs=1e-3)
         frac1, cover1 = _family_fraction(d, fs, freqs["sun_tooth_c"] / 3)
