@@ -114,20 +114,18 @@ def _load(folder: Path, module: str, progress: bool = False):
     """The variant's :class:`Kernel` (the shared runtime running ``<module>_kernel.so``),
     checked fresh against the current sources (:func:`epicycle.codegen.cache.check_fresh`)
     every time it is loaded anew."""
-    from epicycle.codegen.cache import check_fresh
+    from epicycle.codegen.cache import REBUILD_COMMAND, check_fresh
     from epicycle.codegen.compile import kernel_path, runtime
     path = kernel_path(folder, module)
     if module in _KERNELS:
         return _KERNELS[module]
     if not path.exists():
-        raise ImportError(f"cannot load {path}: no such kernel; run `{REBUILD}`")
+        raise ImportError(f"cannot load {path}: no such kernel; run `{REBUILD_COMMAND}`")
     kernel = runtime(progress=progress).Kernel(str(path))
     check_fresh(module, str(path), kernel.CODE_HASH)
     _KERNELS[module] = kernel
     return kernel
 
-
-REBUILD = "python codegen/build.py"
 
 
 def variant_name(options: ModelOptions, use_cse: bool = True, hashes=None) -> tuple[str, str]:

@@ -290,6 +290,10 @@ def _variant_hash(options) -> str:
                           .encode()).hexdigest()[:16]
 
 
+VARIANT_PAGES = ("coordinates.md", "equations.md", "faults.md")
+"""The pages of one variant (:func:`variant_pages`)."""
+
+
 def variant_pages(options: ModelOptions) -> dict:
     """The derived pages (name -> Markdown) of one model variant."""
     stamp = _variant_hash(options)
@@ -313,6 +317,7 @@ def variant_pages(options: ModelOptions) -> dict:
             system, f"Equations of motion: {title}", intro),
         "faults.md": _faults_page(stamp, system, f"Contact law and fault terms: {title}"),
     }
+    assert tuple(pages) == VARIANT_PAGES
     return pages
 
 

@@ -359,11 +359,13 @@ class _WavinessKind(_BearingKind):
                                    "ball): contacts beyond the Hertz law (scenario.waviness_limit)")
 
     def parameter_values(self, site, values, options):
-        v = {"amp0": values["amp0"] if values else 0.0, "amp": values["amp"] if values else 0.0,
-             "order": float(values["order"]) if values else 1.0}
+        masks = self._masks(values, options)
+        if values is None:   # carried by the variant, absent from the scenario: zero amplitude
+            values = {**self.resolve({}, None), "amp0": 0.0, "amp": 0.0, "order": 1.0}
+        v = {"amp0": values["amp0"], "amp": values["amp"], "order": float(values["order"])}
         for h in range(1, options.harmonics + 1):
-            v[f"phase{h}"] = values["phase"] if values else 0.0
-        v.update(self._masks(values, options))
+            v[f"phase{h}"] = values["phase"]
+        v.update(masks)
         return {f"{self.prefix(site)}_{k}": x for k, x in v.items()}
 
 
@@ -396,11 +398,11 @@ class _SpallKind(_BearingKind):
                                f"{self.location} surface, model/faults.py spall_depth_limit)")
 
     def parameter_values(self, site, values, options):
-        v = {"depth": values["depth"] if values else 0.0,
-             "width": values["width"] if values else 0.1,
-             "start": values["start"] if values else 0.0,
-             "taper": values["taper"] if values else 0.5}
-        v.update(self._masks(values, options))
+        masks = self._masks(values, options)
+        if values is None:   # carried by the variant, absent from the scenario: zero depth
+            values = {**self.resolve({}, None), "depth": 0.0, "width": 0.1}
+        v = {k: values[k] for k in ("depth", "width", "start", "taper")}
+        v.update(masks)
         return {f"{self.prefix(site)}_{k}": x for k, x in v.items()}
 
 

@@ -176,6 +176,20 @@ def _sensitivity(fn, tt, y, p, rng, k=8):
     return s
 
 
+_REFERENCES: dict = {}
+
+
+def _reference(opts):
+    """``(system, derived, jac_keys, Reference)`` of a variant, built once per test process
+    (the derivation and the lambdify of the reference are the slow part)."""
+    if opts not in _REFERENCES:
+        system = build(opts)
+        d = system.derive()
+        jac_keys = sorted(d.jacobian, key=lambda ij: (ij[1], ij[0]))
+        _REFERENCES[opts] = (system, d, jac_keys, Reference(d, system, jac_keys))
+    return _REFERENCES[opts]
+
+
 def _compare(what, got, ref, fn, call, reference, ref_args, rng):
     """``(error, tolerance, indices that fail)`` of one function's entries at one point."""
     err = np.abs(got - ref)
@@ -196,10 +210,7 @@ def test_the_comparison_catches_a_small_wrong_term(rng):
     fixed 1e-10 + 1e-13 scale rule's reach) is caught at every point tried."""
     opts = VARIANTS["1 planet, 3 balls, every fault kind, Omega = state"][0]
     m = get_variant(opts)
-    system = build(opts)
-    d = system.derive()
-    jac_keys = sorted(d.jacobian, key=lambda ij: (ij[1], ij[0]))
-    reference = Reference(d, system, jac_keys)
+    system, _, _, reference = _reference(opts)
     for _ in range(5):
         v, tabs = random_values(system, rng)
         p = m.pack(v, tabs)
@@ -225,13 +236,10 @@ def test_compiled_against_sympy(label, rng):
     own double-precision evaluation before the entry is called wrong."""
     opts, n_points = VARIANTS[label]
     m = get_variant(opts)
-    system = build(opts)
-    d = system.derive()
-    jac_keys = sorted(d.jacobian, key=lambda ij: (ij[1], ij[0]))
     # the reference: sympy's expressions compiled once to 30-digit mpmath code (its own
     # printer and CSE, model/numeric.py Reference); tests/test_codegen.py
     # test_fast_reference_equals_evalf checks it against per-point xreplace/evalf
-    reference = Reference(d, system, jac_keys)
+    system, d, jac_keys, reference = _reference(opts)
     names = {"rhs": [f"d/dt {s}" for s in m.states],
              "jacobian": [f"d(d/dt {m.states[i]})/d{m.states[j]}" for i, j in jac_keys],
              "outputs": m.output_names}
@@ -263,10 +271,7 @@ def test_fast_reference_equals_evalf(rng):
     """The compiled mpmath reference against sympy's own xreplace/evalf at 30 digits, on
     a variant with every fault kind (the two share no code but sympy's expressions)."""
     opts = ModelOptions(planets=1, balls=3, faults=ALL, table_size=16)
-    system = build(opts)
-    d = system.derive()
-    jac_keys = sorted(d.jacobian, key=lambda ij: (ij[1], ij[0]))
-    reference = Reference(d, system, jac_keys)
+    system, d, jac_keys, reference = _reference(opts)
     for _ in range(3):
         v, tabs = random_values(system, rng)
         y = random_state(system, rng, v)

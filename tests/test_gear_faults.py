@@ -123,13 +123,12 @@ def test_recorded_mesh_stiffness_drops_by_exactly_the_loss_inside_the_window(gea
     psi = [values[f"psi_{i}"] for i in (1, 2, 3)]
     pre = "p1_tooth_crack" if gear == "planet" else f"{gear}_tooth_crack"
     width = values[f"{pre}_width"]
-    z = {"sun": 21, "planet": 33, "ring": 87}[gear]
+    z = sc.data["gearbox"][f"z_{gear}"]
     assert width == pytest.approx(2 * math.pi / z)   # the default: one tooth's mesh period
     p0 = p.copy()
     p0[model.param_names.index(f"{pre}_loss")] = 0.0
     out0 = model.outputs_many(t, ys, p0)
     angles = _tooth_angles(gear, th, psi, start, width)
-    inside_total = 0
     for kind, rec in (("sp", k_sun), ("rp", k_ring)):
         for i in range(3):
             mesh = f"{kind}{i + 1}"
@@ -145,6 +144,3 @@ def test_recorded_mesh_stiffness_drops_by_exactly_the_loss_inside_the_window(gea
             assert inside.sum() > 10 and outside.sum() > 10 * inside.sum() / 3
             np.testing.assert_allclose(ratio[inside], 1 - loss, rtol=1e-12)
             np.testing.assert_allclose(ratio[outside], 1.0, rtol=1e-12)
-            inside_total += inside.sum()
-    # the window is open for width / 2 pi of each relative revolution
-    assert inside_total > 0

@@ -99,6 +99,38 @@ cdef inline double* _ptr(cnp.ndarray a):
     return <double*> cnp.PyArray_DATA(a)
 
 
+cdef inline cnp.ndarray _call_one(ep_fn fn, Py_ssize_t n_out, Py_ssize_t ns,
+                                  Py_ssize_t n_p, double t, y, p, out):
+    """``fn`` at one state: checked inputs, ``out`` of ``n_out`` values (or a new array)."""
+    cdef cnp.ndarray ya = _arg(y, 1, ns, 0, "y")
+    cdef cnp.ndarray pa = _arg(p, 1, n_p, 0, "p")
+    cdef cnp.ndarray oa = _out(out, 1, n_out, 0, "out")
+    cdef double *yp = _ptr(ya)
+    cdef double *pp = _ptr(pa)
+    cdef double *op = _ptr(oa)
+    with nogil:
+        fn(t, yp, pp, op)
+    return oa
+
+
+cdef inline cnp.ndarray _call_many(ep_fn fn, Py_ssize_t n_out, Py_ssize_t ns,
+                                   Py_ssize_t n_p, ts, ys, p, out):
+    """``fn`` at many states: ts (m,), ys (m, ns) -> (m, n_out)."""
+    cdef cnp.ndarray ta = _arg(ts, 1, np.size(ts), 0, "ts")
+    cdef Py_ssize_t i, m = ta.shape[0]
+    cdef cnp.ndarray ya = _arg(ys, 2, m, ns, "ys")
+    cdef cnp.ndarray pa = _arg(p, 1, n_p, 0, "p")
+    cdef cnp.ndarray oa = _out(out, 2, m, n_out, "out")
+    cdef double *tp = _ptr(ta)
+    cdef double *yp = _ptr(ya)
+    cdef double *pp = _ptr(pa)
+    cdef double *op = _ptr(oa)
+    with nogil:
+        for i in range(m):
+            fn(tp[i], yp + i * ns, pp, op + i * n_out)
+    return oa
+
+
 #: compiled integration methods (codegen/templates/rk.h)
 RK_METHODS = {"bs23": 0, "dopri5": 1}
 #: status codes of RungeKutta.advance
@@ -162,44 +194,16 @@ cdef class Kernel:
 
     def rhs(self, double t, y, p, out=None):
         """dy/dt at (t, y) for parameters p, shape (self.N_STATES,); written into ``out`` if given."""
-        cdef cnp.ndarray ya = _arg(y, 1, self.N_STATES, 0, "y")
-        cdef cnp.ndarray pa = _arg(p, 1, self.N_PARAMS, 0, "p")
-        cdef cnp.ndarray oa = _out(out, 1, self.N_STATES, 0, "out")
-        cdef double *yp = _ptr(ya)
-        cdef double *pp = _ptr(pa)
-        cdef double *op = _ptr(oa)
-        with nogil:
-            self._rhs(t, yp, pp, op)
-        return oa
+        return _call_one(self._rhs, self.N_STATES, self.N_STATES, self.N_PARAMS, t, y, p, out)
 
     def rhs_many(self, ts, ys, p, out=None):
         """dy/dt at many states: ts (m,), ys (m, self.N_STATES) -> (m, self.N_STATES)."""
-        cdef Py_ssize_t ns = self.N_STATES
-        cdef cnp.ndarray ta = _arg(ts, 1, np.size(ts), 0, "ts")
-        cdef Py_ssize_t i, m = ta.shape[0]
-        cdef cnp.ndarray ya = _arg(ys, 2, m, self.N_STATES, "ys")
-        cdef cnp.ndarray pa = _arg(p, 1, self.N_PARAMS, 0, "p")
-        cdef cnp.ndarray oa = _out(out, 2, m, self.N_STATES, "out")
-        cdef double *tp = _ptr(ta)
-        cdef double *yp = _ptr(ya)
-        cdef double *pp = _ptr(pa)
-        cdef double *op = _ptr(oa)
-        with nogil:
-            for i in range(m):
-                self._rhs(tp[i], yp + i * ns, pp, op + i * ns)
-        return oa
+        return _call_many(self._rhs, self.N_STATES, self.N_STATES, self.N_PARAMS, ts, ys, p,
+                          out)
 
     def jac_values(self, double t, y, p, out=None):
         """Nonzero Jacobian values in the order of self.JAC_INDICES / self.JAC_INDPTR (CSC), shape (self.NNZ,)."""
-        cdef cnp.ndarray ya = _arg(y, 1, self.N_STATES, 0, "y")
-        cdef cnp.ndarray pa = _arg(p, 1, self.N_PARAMS, 0, "p")
-        cdef cnp.ndarray oa = _out(out, 1, self.NNZ, 0, "out")
-        cdef double *yp = _ptr(ya)
-        cdef double *pp = _ptr(pa)
-        cdef double *op = _ptr(oa)
-        with nogil:
-            self._jac(t, yp, pp, op)
-        return oa
+        return _call_one(self._jac, self.NNZ, self.N_STATES, self.N_PARAMS, t, y, p, out)
 
     def jac(self, double t, y, p, out=None):
         """Dense Jacobian df/dy, shape (self.N_STATES, self.N_STATES); ``out`` is filled if given."""
@@ -219,33 +223,13 @@ cdef class Kernel:
 
     def outputs(self, double t, y, p, out=None):
         """Output signals at one state (see OUTPUT_NAMES in the variant's meta.json)."""
-        cdef cnp.ndarray ya = _arg(y, 1, self.N_STATES, 0, "y")
-        cdef cnp.ndarray pa = _arg(p, 1, self.N_PARAMS, 0, "p")
-        cdef cnp.ndarray oa = _out(out, 1, self.N_OUTPUTS, 0, "out")
-        cdef double *yp = _ptr(ya)
-        cdef double *pp = _ptr(pa)
-        cdef double *op = _ptr(oa)
-        with nogil:
-            self._outputs(t, yp, pp, op)
-        return oa
+        return _call_one(self._outputs, self.N_OUTPUTS, self.N_STATES, self.N_PARAMS, t, y, p,
+                         out)
 
     def outputs_many(self, ts, ys, p, out=None):
         """Output signals at many samples: ts (m,), ys (m, self.N_STATES) -> (m, self.N_OUTPUTS)."""
-        cdef Py_ssize_t ns = self.N_STATES
-        cdef Py_ssize_t no = self.N_OUTPUTS
-        cdef cnp.ndarray ta = _arg(ts, 1, np.size(ts), 0, "ts")
-        cdef Py_ssize_t i, m = ta.shape[0]
-        cdef cnp.ndarray ya = _arg(ys, 2, m, self.N_STATES, "ys")
-        cdef cnp.ndarray pa = _arg(p, 1, self.N_PARAMS, 0, "p")
-        cdef cnp.ndarray oa = _out(out, 2, m, self.N_OUTPUTS, "out")
-        cdef double *tp = _ptr(ta)
-        cdef double *yp = _ptr(ya)
-        cdef double *pp = _ptr(pa)
-        cdef double *op = _ptr(oa)
-        with nogil:
-            for i in range(m):
-                self._outputs(tp[i], yp + i * ns, pp, op + i * no)
-        return oa
+        return _call_many(self._outputs, self.N_OUTPUTS, self.N_STATES, self.N_PARAMS, ts, ys,
+                          p, out)
 
     def rhs_repeat(self, double t, y, p, long count):
         """Evaluate the rhs ``count`` times in C (to time one call without Python overhead)."""
@@ -260,8 +244,6 @@ cdef class Kernel:
             for i in range(count):
                 self._rhs(t, yp, pp, op)
         return oa
-
-
 
     def RungeKutta(self, str method, double t0, y0, p, double rtol, atol, double hmax=0.0,
                    double h0=0.0):
