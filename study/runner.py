@@ -236,9 +236,9 @@ def run_study(scenarios, out_dir, *, workers: int = 2, scheduler: str | None = N
         # one thread per worker process, and single-threaded BLAS inside it, so that N
         # workers use N cores without oversubscription
         one = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
-        with dask.config.set(WORKER_CONFIG):
+        with dask.config.set(WORKER_CONFIG):   # dashboard on a free port: studies may overlap
             cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, silence_logs=40, env=one)
+                                   dashboard_address=":0", silence_logs=40, env=one)
         client = Client(cluster)
     bar = None
     try:
