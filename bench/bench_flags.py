@@ -1,4 +1,5 @@
-"""Compiler flags measured, not assumed: -O2 against -O3 (the default) and -march=native.
+"""Compiler flags measured, not assumed: -O2 against -O3 (the default) and -march=native
+(with and without FMA contraction).
 
 Each flag set builds the same variant (every fault kind on planet 1, constant mesh: 70
 states) in its own folder, in its own process, then times, side by side in one run:
@@ -6,7 +7,7 @@ the C kernel in a C loop (``rhs_repeat``), the Jacobian values through the wrapp
 and 0.2 s simulated with the compiled dopri5.  The results of each flag set are compared
 with -O2's: bitwise, and as the largest relative difference.
 
-Run: ``.venv/bin/python bench/bench_flags.py`` (about 3 minutes: four builds, then
+Run: ``.venv/bin/python bench/bench_flags.py`` (about 4 minutes: five builds, then
 three interleaved rounds of timing).
 """
 
@@ -24,7 +25,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 
 FLAG_SETS = {"-O2": ["-O2"], "-O3 (default)": ["-O3"], "-O2 -march=native": ["-O2", "-march=native"],
-             "-O3 -march=native": ["-O3", "-march=native"]}
+             "-O3 -march=native": ["-O3", "-march=native"],
+             "-O3 -march=native -ffp-contract=off": ["-O3", "-march=native", "-ffp-contract=off"]}
+"""``-ffp-contract=off`` keeps the native instruction set (AVX2 here) but forbids fusing a
+multiply and an add into one FMA, the one change of rounding -march=native brings."""
 
 CHILD = r"""
 import json, sys, time, timeit
@@ -89,7 +93,8 @@ def main():
                         results[name][k] = min(results[name][k], r[k])
     base = arrays["-O2"]
     print("| flags | build | kernel rhs | Jacobian values | dopri5, 0.2 s | kernel share of "
-          "dopri5 | identical to -O2 | largest relative difference (rhs, jac, end state) |")
+          "dopri5 (estimate: calls x kernel at one state / wall; bench_rk.py times it in the "
+          "run) | identical to -O2 | largest relative difference (rhs, jac, end state) |")
     print("|---|---|---|---|---|---|---|---|")
     for name, r in results.items():
         a = arrays[name]

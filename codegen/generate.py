@@ -6,7 +6,8 @@ The kernel is compiled alone into ``<module>_kernel.so`` and run by the shared r
 Three separate steps (PyDy's split): :func:`generate` renders text (no files),
 :func:`write` writes a variant folder, :mod:`epicycle.codegen.compile` compiles it.
 One common-subexpression elimination runs over all outputs of each generated
-function together (all accelerations; all Jacobian nonzeros; all output signals).
+function together (all accelerations; all Jacobian nonzeros; all output signals);
+parameter-only values among them move to ``ep_prepare`` (:class:`_Prepared`).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import jinja2
 import sympy as sp
 
 from epicycle.model import backend
-from epicycle.model.symbols import check_identifier, t
+from epicycle.model.symbols import Table, TableD, check_identifier, t
 
 from .cache import GENERATOR_VERSION, REBUILD_COMMAND, code_hash
 from .printer import SlotPrinter
@@ -54,22 +55,76 @@ def _header(module, model_hash, options, code_hash=""):
     return "/* " + "\n * ".join(lines) + "\n */"
 
 
-def _block(printer, exprs, targets, use_cse, tmp_prefix="tmp"):
-    """C statements assigning ``exprs`` to ``targets`` (C lvalues)."""
+class _Prepared:
+    """Parameter-only values of every generated function, computed once per parameter
+    vector by the kernel's ``ep_prepare(p, q)`` into ``q`` instead of at every call.
+
+    A CSE temporary or a whole output (a constant Jacobian entry, say ``-k/m``) whose
+    free symbols are parameters and earlier such values only is *prepared*: its C text
+    becomes a statement ``q[k] = ...;`` of ``ep_prepare`` (one slot per distinct text,
+    shared by rhs, Jacobian and outputs) and the functions read ``q[k]`` where they
+    computed it.  The temporaries keep their names, so that sympy prints every sum in
+    the order it did before: the same operations on the same operands in the same
+    order, only moved, and results bit-identical to evaluating them at each call
+    (tests/test_codegen.py compares with the un-CSE'd kernel and with sympy).  ``deps``
+    are the indices of ``p`` the prepared values depend on (whole tables where a table is
+    read at a parameter-only point): the runtime recomputes ``q`` when one changes.
+    """
+
+    def __init__(self, params, tables):
+        self.index = {info.symbol: i for i, info in enumerate(params)}
+        self.tables = tables
+        self.slots = {}          # C text -> q index
+        self.lines = []          # C statements of ep_prepare
+        self.deps = set()
+
+    def constant(self, expr, known):
+        """Whether ``expr`` is worth preparing: parameter-only, not a bare symbol or number."""
+        if expr.is_Atom:
+            return False
+        return all(s in self.index or s in known for s in expr.free_symbols)
+
+    def slot(self, expr, printer) -> str:
+        """``q[k]``, the slot holding ``expr`` as ``printer`` prints it (new when new)."""
+        printer.check([expr])
+        text = printer.doprint(expr)
+        k = self.slots.get(text)
+        if k is None:
+            k = self.slots[text] = len(self.lines)
+            self.lines.append(f"q[{k}] = {text};")
+            self.deps.update(self.index[s] for s in expr.free_symbols if s in self.index)
+            for call in expr.atoms(Table, TableD):
+                off, size = self.tables[int(call.args[1])]
+                self.deps.update(range(off, off + size))
+        return f"q[{k}]"
+
+
+def _block(printer, exprs, targets, use_cse, prep=None, tmp_prefix="tmp"):
+    """C statements assigning ``exprs`` to ``targets`` (C lvalues); with ``prep``
+    (a :class:`_Prepared`), parameter-only temporaries and outputs are read from ``q``."""
     if use_cse and exprs:
         reps, reduced = backend.cse(list(exprs))
         ren = {}
         lines = []
+        bp = SlotPrinter(printer.slots, printer.tables)   # + this block's prepared temporaries
+        consts = set()
         for k, (sym, val) in enumerate(reps):
             new = sp.Symbol(f"{tmp_prefix}{k}")
-            ren[sym] = new
             val = val.xreplace(ren)
-            printer.check([val], ren.values())
-            lines.append(f"const double {new.name} = {printer.doprint(val)};")
+            ren[sym] = new
+            if prep is not None and prep.constant(val, consts):
+                bp.slots[new] = prep.slot(val, bp)
+                consts.add(new)
+                continue
+            bp.check([val], ren.values())
+            lines.append(f"const double {new.name} = {bp.doprint(val)};")
         for tgt, e in zip(targets, reduced):
             e = e.xreplace(ren)
-            printer.check([e], ren.values())
-            lines.append(f"{tgt} = {printer.doprint(e)};")
+            if prep is not None and prep.constant(e, consts):
+                lines.append(f"{tgt} = {prep.slot(e, bp)};")
+                continue
+            bp.check([e], ren.values())
+            lines.append(f"{tgt} = {bp.doprint(e)};")
         return lines
     printer.check(exprs)
     return [f"{tgt} = {printer.doprint(e)};" for tgt, e in zip(targets, exprs)]
@@ -121,9 +176,11 @@ def generate(system, *, model_hash: str, file_hashes: dict, use_cse: bool = True
         out_slots[a] = f"dy[{nq + i}]"
     out_printer = SlotPrinter(out_slots, tables)
 
+    prep = _Prepared(params, tables) if use_cse else None
     t0 = time.perf_counter()
     rhs_lines = [f"dy[{i}] = y[{nq + i}];" for i in range(nq)]
-    rhs_lines += _block(printer, d.accelerations, [f"dy[{nq + i}]" for i in range(nq)], use_cse)
+    rhs_lines += _block(printer, d.accelerations, [f"dy[{nq + i}]" for i in range(nq)], use_cse,
+                        prep)
     timings["cse + print rhs"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     pattern = sorted(d.jacobian, key=lambda ij: (ij[1], ij[0]))
@@ -134,11 +191,11 @@ def generate(system, *, model_hash: str, file_hashes: dict, use_cse: bool = True
         indptr[j + 1] += indptr[j]
     indices = [i for (i, j) in pattern]
     jac_lines = _block(printer, [d.jacobian[k] for k in pattern],
-                       [f"jv[{k}]" for k in range(len(pattern))], use_cse)
+                       [f"jv[{k}]" for k in range(len(pattern))], use_cse, prep)
     timings["cse + print jacobian"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     out_lines = _block(out_printer, [o.expr for o in d.outputs],
-                       [f"out[{k}]" for k in range(len(d.outputs))], use_cse)
+                       [f"out[{k}]" for k in range(len(d.outputs))], use_cse, prep)
     timings["cse + print outputs"] = time.perf_counter() - t0
 
     states = [s.name for s in d.state]
@@ -147,7 +204,10 @@ def generate(system, *, model_hash: str, file_hashes: dict, use_cse: bool = True
     table_rows = [{"name": tb.name, "size": tb.size, "offset": o, "unit": tb.unit}
                   for tb, (o, _) in zip(system.tables, tables)]
     output_rows = [{"name": o.name, "unit": o.unit, "doc": o.doc} for o in d.outputs]
+    prep_lines = prep.lines if prep is not None else []
+    prep_deps = sorted(prep.deps) if prep is not None else []
     chash = code_hash({"rhs": rhs_lines, "jac": jac_lines, "outputs": out_lines,
+                       "prepare": prep_lines, "prepare_deps": prep_deps,
                        "states": states, "parameters": [p["name"] for p in param_rows],
                        "tables": table_rows, "output_names": [o["name"] for o in output_rows],
                        "indices": indices, "indptr": indptr, "options": opts, "cse": use_cse})
@@ -159,7 +219,9 @@ def generate(system, *, model_hash: str, file_hashes: dict, use_cse: bool = True
         prefix=prefix, n_states=n,
         n_params=n_p, nnz=len(pattern), n_outputs=len(d.outputs), code_hash=chash,
         guard=f"{module.upper()}_H", rhs=rhs_lines, jac=jac_lines or ["(void)jv;"],
-        outputs=out_lines or ["(void)out;"], jac_indices=indices, jac_indptr=indptr)
+        outputs=out_lines or ["(void)out;"], jac_indices=indices, jac_indptr=indptr,
+        prepare=prep_lines or ["(void)p; (void)q;"], n_prep=len(prep_lines),
+        prep_deps=prep_deps)
     files = {
         f"{module}.c": env.get_template("kernel.c.j2").render(**ctx),
         f"{module}.h": env.get_template("kernel.h.j2").render(**ctx),
@@ -177,6 +239,7 @@ def generate(system, *, model_hash: str, file_hashes: dict, use_cse: bool = True
         "n_params": n_p,
         "outputs": output_rows,
         "jacobian": {"nnz": len(pattern), "indices": indices, "indptr": indptr},
+        "prepared": {"n": len(prep_lines), "deps": prep_deps},
     }
     return GeneratedSource(module, files, meta, timings)
 

@@ -425,6 +425,80 @@ def test_sparse_and_dense_jacobian_agree(small, rng):
     np.testing.assert_array_equal(m.jac_sparse(0.0, y, p).toarray(), m.jac(0.0, y, p))
 
 
+@pytest.mark.slow
+def test_prepared_values_follow_the_parameters(small, rng):
+    """q = ep_prepare(p) is cached by each kernel for its single-state calls: a call with
+    other values in an entry q depends on (a new array, or the same array changed in
+    place) gives what a fresh preparation gives (``*_many`` prepare per call, a new Kernel
+    has no cache), and entries outside PREPARED_DEPS leave q as it is."""
+    m, system, p = small
+    mod = m.module
+    fresh = type(mod)(mod.path)
+    deps = sorted(mod.PREPARED_DEPS.tolist())
+    assert mod.N_PREPARED > 0 and deps and max(deps) < mod.N_PARAMS
+    y = random_state(system, rng)
+    base = mod.rhs(0.1, y, p).copy()
+    for i in (deps[0], deps[len(deps) // 2], deps[-1]):
+        p2 = p.copy()
+        p2[i] = p2[i] * 1.25 + 1e-3
+        assert not np.array_equal(mod.prepare(p2), mod.prepare(p)), i
+        np.testing.assert_array_equal(mod.rhs(0.1, y, p2), mod.rhs_many([0.1], y[None], p2)[0])
+        np.testing.assert_array_equal(mod.outputs(0.1, y, p2),
+                                      mod.outputs_many([0.1], y[None], p2)[0])
+        np.testing.assert_array_equal(mod.jac_values(0.1, y, p2), fresh.jac_values(0.1, y, p2))
+        p3 = p.copy()
+        mod.rhs(0.1, y, p3)
+        p3[i] = p2[i]                                         # the same array, changed in place
+        np.testing.assert_array_equal(mod.rhs(0.1, y, p3), fresh.rhs(0.1, y, p2))
+    others = sorted(set(range(mod.N_PARAMS)) - set(deps))
+    assert others, "every parameter enters a prepared value"
+    for i in others[:5]:
+        p2 = p.copy()
+        p2[i] += 1.0
+        np.testing.assert_array_equal(mod.prepare(p2), mod.prepare(p))
+    np.testing.assert_array_equal(mod.rhs(0.1, y, p), base)
+
+
+def test_wrap_matches_fmod(tmp_path):
+    """ep_wrap (floor and fma, support.h) returns fmod(u, 2 pi) (+ 2 pi when negative) bit
+    for bit but for the sign of a zero, on arguments that are huge, negative, subnormal or
+    one ulp from a multiple of 2 pi; the Python twin (symbols._wrap) uses math.fmod."""
+    import ctypes
+
+    from epicycle.codegen.compile import CFLAGS, TEMPLATES
+    from epicycle.model.symbols import _wrap
+    c = tmp_path / "wrap.c"
+    c.write_text('#include "support.h"\n'
+                 "void wrap_many(const double *u, double *w, long n)\n"
+                 "{ for (long i = 0; i < n; i++) w[i] = ep_wrap(u[i]); }\n")
+    so = tmp_path / "wrap.so"
+    subprocess.run(["gcc", *CFLAGS, "-shared", f"-I{TEMPLATES}", str(c), "-o", str(so), "-lm"],
+                   check=True)
+    lib = ctypes.CDLL(str(so))
+    r = np.random.default_rng(3)
+    two_pi = 2.0 * np.pi
+    k = r.integers(-10**6, 10**6, 40000).astype(float)
+    near = k * two_pi
+    u = np.concatenate([
+        r.uniform(-1e3, 1e3, 40000), r.uniform(-1e9, 1e9, 20000),
+        np.nextafter(near, np.inf), np.nextafter(near, -np.inf), near,
+        near + r.uniform(-1e-12, 1e-12, near.size),
+        10.0 ** r.uniform(-310, 15, 20000) * r.choice([-1.0, 1.0], 20000),
+        [0.0, -0.0, two_pi, -two_pi, np.pi, 5e-324, -5e-324, 1e15, -1e15]])
+    w = np.empty_like(u)
+    lib.wrap_many(u.ctypes.data_as(ctypes.c_void_p), w.ctypes.data_as(ctypes.c_void_p),
+                  ctypes.c_long(u.size))
+    ref = np.fmod(u, two_pi)
+    ref = np.where(ref < 0.0, ref + two_pi, ref)
+    bad = np.flatnonzero(w != ref)
+    assert not bad.size, f"ep_wrap({u[bad[0]]!r}) = {w[bad[0]]!r}, fmod gives {ref[bad[0]]!r}"
+    # [0, 2 pi]: a negative u closer to a multiple of 2 pi than half an ulp of 2 pi wraps
+    # to 2 pi itself (fmod + 2 pi rounds the same way)
+    assert np.all((w >= 0.0) & (w <= two_pi))
+    for x in u[::997]:
+        assert _wrap(float(x)) == ref[np.flatnonzero(u == x)[0]]
+
+
 def test_compile_error_carries_compiler_output(tmp_path):
     src = generate(tiny_system(), model_hash="1" * 64, file_hashes={}, module="ep_broken")
     src.files["ep_broken.c"] = src.files["ep_broken.c"].replace(

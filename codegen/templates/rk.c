@@ -85,7 +85,7 @@ static double scaled_norm(int n, const double *v, const double *a, const double 
 }
 
 int ep_rk_init(ep_rk *s, int method, int n, double t0, const double *y0, const double *p,
-               ep_rhs_fn f, double rtol, const double *atol, double hmax, double h0,
+               const double *q, ep_rhs_fn f, double rtol, const double *atol, double hmax, double h0,
                double *work)
 {
     const ep_tableau *tb = tableau(method);
@@ -106,7 +106,7 @@ int ep_rk_init(ep_rk *s, int method, int n, double t0, const double *y0, const d
     s->naccept = 0;
     s->nreject = 0;
     memcpy(s->y, y0, sizeof(double) * n);
-    f(t0, s->y, p, s->f);
+    f(t0, s->y, p, q, s->f);
     s->nfev++;
     if (h0 > 0.0) {
         s->h = h0;
@@ -117,7 +117,7 @@ int ep_rk_init(ep_rk *s, int method, int n, double t0, const double *y0, const d
         double ha = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
         if (hmax > 0.0 && ha > hmax) ha = hmax;
         for (int i = 0; i < n; i++) s->ytmp[i] = s->y[i] + ha * s->f[i];
-        f(t0 + ha, s->ytmp, p, s->k);
+        f(t0 + ha, s->ytmp, p, q, s->k);
         s->nfev++;
         for (int i = 0; i < n; i++) s->ynew[i] = s->k[i] - s->f[i];
         double d2 = scaled_norm(n, s->ynew, s->y, s->y, rtol, atol) / ha;
@@ -132,19 +132,68 @@ int ep_rk_init(ep_rk *s, int method, int n, double t0, const double *y0, const d
     return 0;
 }
 
-/* out = base + h sum_j w[j] k_j over m stages (base NULL: zero); axpy form, one pass
- * over each stage, skipping zero weights */
+/* out = base + h sum_j w[j] k_j over m stages (base NULL: zero), skipping zero weights.
+ * One pass over the states, the stages summed in their order for each state: the same
+ * operations in the same order as one axpy pass per stage (bit-identical), with a
+ * fixed-count inner loop per case so that gcc keeps the sum in registers and
+ * vectorises over the states. */
+#define EP_COMBINE_CASE(Q)                                                          \
+    case Q:                                                                         \
+        for (int i = 0; i < n; i++) {                                               \
+            double acc = base ? base[i] : 0.0;                                      \
+            for (int j = 0; j < Q; j++) acc += c[j] * kk[j][i];                     \
+            out[i] = acc;                                                           \
+        }                                                                           \
+        break;
+
 static void combine(int n, const double *base, double h, const double *w, int m,
                     const double *k, double *out)
 {
-    if (base) memcpy(out, base, sizeof(double) * n);
-    else memset(out, 0, sizeof(double) * n);
+    double c[EP_MAX_STAGES + 1];
+    const double *kk[EP_MAX_STAGES + 1];
+    int q = 0;
     for (int j = 0; j < m; j++) {
         if (w[j] == 0.0) continue;
-        const double c = h * w[j];
-        const double *kj = k + (size_t)j * n;
-        for (int i = 0; i < n; i++) out[i] += c * kj[i];
+        c[q] = h * w[j];
+        kk[q] = k + (size_t)j * n;
+        q++;
     }
+    switch (q) {
+    EP_COMBINE_CASE(1)
+    EP_COMBINE_CASE(2)
+    EP_COMBINE_CASE(3)
+    EP_COMBINE_CASE(4)
+    EP_COMBINE_CASE(5)
+    EP_COMBINE_CASE(6)
+    EP_COMBINE_CASE(7)
+    default:
+        for (int i = 0; i < n; i++) out[i] = base ? base[i] : 0.0;
+    }
+}
+
+/* scaled_norm of the error estimate h sum_j e[j] k_j, in one pass (the estimate of
+ * each state summed in stage order, as combine() would store it) */
+static double error_norm(int n, double h, const double *e, int m, const double *k,
+                         const double *a, const double *b, double rtol, const double *atol)
+{
+    double c[EP_MAX_STAGES + 1];
+    const double *kk[EP_MAX_STAGES + 1];
+    int q = 0;
+    for (int j = 0; j < m; j++) {
+        if (e[j] == 0.0) continue;
+        c[q] = h * e[j];
+        kk[q] = k + (size_t)j * n;
+        q++;
+    }
+    double acc = 0.0;
+    for (int i = 0; i < n; i++) {
+        double v = 0.0;
+        for (int j = 0; j < q; j++) v += c[j] * kk[j][i];
+        double mx = fabs(a[i]) > fabs(b[i]) ? fabs(a[i]) : fabs(b[i]);
+        double r = v / (atol[i] + rtol * mx);
+        acc += r * r;
+    }
+    return sqrt(acc / n);
 }
 
 static void dense(const ep_tableau *tb, int n, const double *y_old, const double *k, double h,
@@ -166,7 +215,7 @@ static void dense(const ep_tableau *tb, int n, const double *y_old, const double
     }
 }
 
-int ep_rk_advance(ep_rk *s, ep_rhs_fn f, const double *p, double t_end,
+int ep_rk_advance(ep_rk *s, ep_rhs_fn f, const double *p, const double *q, double t_end,
                   const double *t_out, long n_out, double *y_out, long *n_written,
                   long max_steps)
 {
@@ -204,13 +253,12 @@ int ep_rk_advance(ep_rk *s, ep_rhs_fn f, const double *p, double t_end,
             memcpy(k, s->f, sizeof(double) * n);
             for (int st = 1; st < S; st++) {
                 combine(n, s->y, h, tb->a[st], st, k, s->ytmp);
-                f(s->t + tb->c[st] * h, s->ytmp, p, k + (size_t)st * n);
+                f(s->t + tb->c[st] * h, s->ytmp, p, q, k + (size_t)st * n);
             }
             combine(n, s->y, h, tb->b, S, k, s->ynew);
-            f(t_new, s->ynew, p, k + (size_t)S * n);       /* first same as last */
+            f(t_new, s->ynew, p, q, k + (size_t)S * n);       /* first same as last */
             s->nfev += S;
-            combine(n, NULL, h, tb->e, S + 1, k, s->ytmp);
-            double err = scaled_norm(n, s->ytmp, s->y, s->ynew, s->rtol, s->atol);
+            double err = error_norm(n, h, tb->e, S + 1, k, s->y, s->ynew, s->rtol, s->atol);
             if (!isfinite(err)) {                           /* NaN/inf: retry much smaller */
                 nonfinite = 1;
                 rejected = 1;

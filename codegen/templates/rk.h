@@ -16,7 +16,9 @@
 
 #include <stddef.h>
 
-typedef void (*ep_rhs_fn)(double t, const double *y, const double *p, double *dy);
+/* the kernel's rhs: p the parameters, q = ep_prepare(p) (kernel.c.j2) */
+typedef void (*ep_rhs_fn)(double t, const double *y, const double *p, const double *q,
+                          double *dy);
 
 enum { EP_RK_BS23 = 0, EP_RK_DOPRI5 = 1 };
 
@@ -45,13 +47,13 @@ size_t ep_rk_work_size(int method, int n);
 /* Set up the integrator at (t0, y0); h0 <= 0 chooses the first step automatically.
  * Returns 0, or -1 for an unknown method. */
 int ep_rk_init(ep_rk *s, int method, int n, double t0, const double *y0, const double *p,
-               ep_rhs_fn f, double rtol, const double *atol, double hmax, double h0,
+               const double *q, ep_rhs_fn f, double rtol, const double *atol, double hmax, double h0,
                double *work);
 
 /* Integrate from s->t to t_end, writing y at the n_out ascending times t_out (each in
  * [s->t, t_end]) into y_out (n_out x n, row-major) by dense output.  On return
  * *n_written outputs are valid and s holds the last accepted state. */
-int ep_rk_advance(ep_rk *s, ep_rhs_fn f, const double *p, double t_end,
+int ep_rk_advance(ep_rk *s, ep_rhs_fn f, const double *p, const double *q, double t_end,
                   const double *t_out, long n_out, double *y_out, long *n_written,
                   long max_steps);
 

@@ -4,12 +4,19 @@
 Part of epicycle's code generator (codegen/templates/runtime.pyx, compiled once per
 machine into ``generated/runtime_<hash>/`` by :func:`epicycle.codegen.compile.runtime`).
 A model variant compiles only its C kernel (``<module>_kernel.so``, exporting
-``ep_rhs``, ``ep_jac``, ``ep_outputs``, its sizes, Jacobian pattern and code hash);
-:class:`Kernel` loads it with ``dlopen`` and calls it through function pointers, with
-thin entry points: inputs are taken without a copy when they already are C-contiguous
-float64 arrays of the right shape (checked in C), anything else is copied once, results
-go into ``out`` when it is given, ``*_many`` evaluate many states in one call, and
-:class:`RungeKutta` runs a whole integration in C (``rk.c``).  One runtime instead of a
+``ep_prepare``, ``ep_rhs``, ``ep_jac``, ``ep_outputs``, its sizes, Jacobian pattern,
+the parameters its prepared values depend on and its code hash); :class:`Kernel` loads
+it with ``dlopen`` and calls it through function pointers, with thin entry points:
+inputs are taken without a copy when they already are C-contiguous float64 arrays of
+the right shape (checked in C), anything else is copied once, results go into ``out``
+when it is given, ``*_many`` evaluate many states in one call, and :class:`RungeKutta`
+runs a whole integration in C (``rk.c``).  The parameter-only values ``q =
+ep_prepare(p)`` are computed once per parameter vector: kept by each ``Kernel`` for
+its single-state calls (recomputed when one of the ``p`` entries they depend on
+changes), once per call by ``*_many``, once per integration by :class:`RungeKutta`.
+Single-state calls keep the GIL (releasing and taking it back cost about a fifth of
+the entry point's overhead, measured in docs/performance.md); ``*_many`` and the
+integration release it.  One runtime instead of a
 Cython wrapper per variant: that wrapper was 1.6 MB of C and three quarters of every
 variant's compile time.
 """
@@ -22,10 +29,13 @@ from posix.dlfcn cimport RTLD_LOCAL, RTLD_NOW, dlerror, dlopen, dlsym
 
 cnp.import_array()
 
-ctypedef void (*ep_fn)(double t, const double *y, const double *p, double *out) noexcept nogil
+ctypedef void (*ep_fn)(double t, const double *y, const double *p, const double *q,
+                      double *out) noexcept nogil
+ctypedef void (*ep_prep_fn)(const double *p, double *q) noexcept nogil
 
 cdef extern from "rk.h":
-    ctypedef void (*ep_rhs_fn)(double t, const double *y, const double *p, double *dy) noexcept nogil
+    ctypedef void (*ep_rhs_fn)(double t, const double *y, const double *p, const double *q,
+                               double *dy) noexcept nogil
     ctypedef struct ep_rk:
         int n
         double t, h
@@ -33,14 +43,17 @@ cdef extern from "rk.h":
         long nfev, naccept, nreject
     size_t ep_rk_work_size(int method, int n) nogil
     int ep_rk_init(ep_rk *s, int method, int n, double t0, const double *y0, const double *p,
-                   ep_rhs_fn f, double rtol, const double *atol, double hmax, double h0,
+                   const double *q, ep_rhs_fn f, double rtol, const double *atol, double hmax, double h0,
                    double *work) nogil
-    int ep_rk_advance(ep_rk *s, ep_rhs_fn f, const double *p, double t_end,
+    int ep_rk_advance(ep_rk *s, ep_rhs_fn f, const double *p, const double *q, double t_end,
                       const double *t_out, long n_out, double *y_out, long *n_written,
                       long max_steps) nogil
 
-KERNEL_ABI = 1
+KERNEL_ABI = 2
 """Version of the symbols a kernel exports (codegen/templates/kernel.c.j2)."""
+
+
+cdef class Kernel
 
 
 cdef const double[::1] _contiguous(object a, Py_ssize_t n, str name):
@@ -99,35 +112,37 @@ cdef inline double* _ptr(cnp.ndarray a):
     return <double*> cnp.PyArray_DATA(a)
 
 
-cdef inline cnp.ndarray _call_one(ep_fn fn, Py_ssize_t n_out, Py_ssize_t ns,
-                                  Py_ssize_t n_p, double t, y, p, out):
-    """``fn`` at one state: checked inputs, ``out`` of ``n_out`` values (or a new array)."""
-    cdef cnp.ndarray ya = _arg(y, 1, ns, 0, "y")
-    cdef cnp.ndarray pa = _arg(p, 1, n_p, 0, "p")
+cdef inline cnp.ndarray _call_one(Kernel k, ep_fn fn, Py_ssize_t n_out, double t, y, p,
+                                  out):
+    """``fn`` at one state: checked inputs, ``out`` of ``n_out`` values (or a new array).
+    Runs with the GIL held, which also guards the kernel's cached ``q``."""
+    cdef cnp.ndarray ya = _arg(y, 1, k.N_STATES, 0, "y")
+    cdef cnp.ndarray pa = _arg(p, 1, k.N_PARAMS, 0, "p")
     cdef cnp.ndarray oa = _out(out, 1, n_out, 0, "out")
-    cdef double *yp = _ptr(ya)
-    cdef double *pp = _ptr(pa)
-    cdef double *op = _ptr(oa)
-    with nogil:
-        fn(t, yp, pp, op)
+    cdef const double *pp = _ptr(pa)
+    fn(t, _ptr(ya), pp, k._prepared(pp), _ptr(oa))
     return oa
 
 
-cdef inline cnp.ndarray _call_many(ep_fn fn, Py_ssize_t n_out, Py_ssize_t ns,
-                                   Py_ssize_t n_p, ts, ys, p, out):
-    """``fn`` at many states: ts (m,), ys (m, ns) -> (m, n_out)."""
+cdef inline cnp.ndarray _call_many(Kernel k, ep_fn fn, Py_ssize_t n_out, ts, ys, p, out):
+    """``fn`` at many states: ts (m,), ys (m, ns) -> (m, n_out); q prepared once."""
+    cdef Py_ssize_t ns = k.N_STATES
     cdef cnp.ndarray ta = _arg(ts, 1, np.size(ts), 0, "ts")
     cdef Py_ssize_t i, m = ta.shape[0]
     cdef cnp.ndarray ya = _arg(ys, 2, m, ns, "ys")
-    cdef cnp.ndarray pa = _arg(p, 1, n_p, 0, "p")
+    cdef cnp.ndarray pa = _arg(p, 1, k.N_PARAMS, 0, "p")
     cdef cnp.ndarray oa = _out(out, 2, m, n_out, "out")
+    cdef cnp.ndarray qa = k._new_q()
     cdef double *tp = _ptr(ta)
     cdef double *yp = _ptr(ya)
     cdef double *pp = _ptr(pa)
+    cdef double *qp = _ptr(qa)
     cdef double *op = _ptr(oa)
+    cdef ep_prep_fn prep = k._prepare
     with nogil:
+        prep(pp, qp)
         for i in range(m):
-            fn(tp[i], yp + i * ns, pp, op + i * n_out)
+            fn(tp[i], yp + i * ns, pp, qp, op + i * n_out)
     return oa
 
 
@@ -151,16 +166,24 @@ cdef void* _symbol(void *handle, str name, str path) except NULL:
 cdef class Kernel:
     """One model variant's compiled kernel (``<module>_kernel.so``), loaded by path.
 
-    Attributes ``N_STATES``, ``N_PARAMS``, ``NNZ``, ``N_OUTPUTS``, ``JAC_INDICES`` and
+    Attributes ``N_STATES``, ``N_PARAMS``, ``NNZ``, ``N_OUTPUTS``, ``N_PREPARED``,
+    ``PREPARED_DEPS`` (the entries of ``p`` the prepared values depend on), ``JAC_INDICES`` and
     ``JAC_INDPTR`` (the CSC pattern of :meth:`jac_values`) and ``CODE_HASH`` come from the
     kernel itself.
     """
 
     cdef ep_fn _rhs, _jac, _outputs
+    cdef ep_prep_fn _prepare
     cdef void *_handle
-    cdef readonly Py_ssize_t N_STATES, N_PARAMS, NNZ, N_OUTPUTS
+    cdef const int *_deps
+    cdef readonly Py_ssize_t N_STATES, N_PARAMS, NNZ, N_OUTPUTS, N_PREPARED
     cdef readonly str CODE_HASH, path
-    cdef readonly object JAC_INDICES, JAC_INDPTR, _JAC_ROWS, _JAC_COLS
+    cdef readonly object JAC_INDICES, JAC_INDPTR, PREPARED_DEPS, _JAC_ROWS, _JAC_COLS
+    cdef Py_ssize_t _n_deps
+    cdef object _q, _dep_vals
+    cdef double *_qp
+    cdef unsigned long long *_dvp
+    cdef bint _q_valid
     RK_STATUS = RK_STATUS
     RK_METHODS = RK_METHODS
 
@@ -177,6 +200,7 @@ cdef class Kernel:
                               "rebuild it with `python codegen/build.py`")
         cdef long *sizes = <long*> _symbol(self._handle, "ep_sizes", path)
         self.N_STATES, self.N_PARAMS, self.NNZ, self.N_OUTPUTS = sizes[0], sizes[1], sizes[2], sizes[3]
+        self.N_PREPARED, self._n_deps = sizes[4], sizes[5]
         self.CODE_HASH = (<const char*> _symbol(self._handle, "ep_code_hash", path)).decode()
         cdef int *ind = <int*> _symbol(self._handle, "ep_jac_indices", path)
         cdef int *ptr = <int*> _symbol(self._handle, "ep_jac_indptr", path)
@@ -188,22 +212,58 @@ cdef class Kernel:
         self._rhs = <ep_fn> _symbol(self._handle, "ep_rhs", path)
         self._jac = <ep_fn> _symbol(self._handle, "ep_jac", path)
         self._outputs = <ep_fn> _symbol(self._handle, "ep_outputs", path)
+        self._prepare = <ep_prep_fn> _symbol(self._handle, "ep_prepare", path)
+        self._deps = <const int*> _symbol(self._handle, "ep_prep_deps", path)
+        self.PREPARED_DEPS = np.array([self._deps[k] for k in range(self._n_deps)], dtype=np.intp)
+        self._q = self._new_q()
+        self._qp = _ptr(self._q)
+        self._dep_vals = np.zeros(max(self._n_deps, 1), dtype=np.uint64)
+        self._dvp = <unsigned long long*> cnp.PyArray_DATA(self._dep_vals)
+        self._q_valid = False
+
+    cdef cnp.ndarray _new_q(self):
+        return np.empty(max(self.N_PREPARED, 1))
+
+    cdef const double* _prepared(self, const double *p):
+        """The cached q for parameters p, recomputed when an entry it depends on has other
+        bits than when it was computed (so a NaN, or -0.0 for 0.0, recomputes)."""
+        cdef Py_ssize_t i
+        cdef const unsigned long long *pb = <const unsigned long long*> p
+        cdef bint same = self._q_valid
+        if same:
+            for i in range(self._n_deps):
+                if pb[self._deps[i]] != self._dvp[i]:
+                    same = False
+                    break
+        if not same:
+            self._prepare(p, self._qp)
+            for i in range(self._n_deps):
+                self._dvp[i] = pb[self._deps[i]]
+            self._q_valid = True
+        return self._qp
+
+    def prepare(self, p):
+        """The kernel's parameter-only values q = ep_prepare(p), shape (self.N_PREPARED,)
+        (the entries of p they depend on: ``PREPARED_DEPS``)."""
+        cdef cnp.ndarray pa = _arg(p, 1, self.N_PARAMS, 0, "p")
+        cdef cnp.ndarray qa = self._new_q()
+        self._prepare(_ptr(pa), _ptr(qa))
+        return qa[:self.N_PREPARED]
 
     def __repr__(self):
         return f"Kernel({self.path!r}: {self.N_STATES} states, {self.NNZ} Jacobian nonzeros)"
 
     def rhs(self, double t, y, p, out=None):
         """dy/dt at (t, y) for parameters p, shape (self.N_STATES,); written into ``out`` if given."""
-        return _call_one(self._rhs, self.N_STATES, self.N_STATES, self.N_PARAMS, t, y, p, out)
+        return _call_one(self, self._rhs, self.N_STATES, t, y, p, out)
 
     def rhs_many(self, ts, ys, p, out=None):
         """dy/dt at many states: ts (m,), ys (m, self.N_STATES) -> (m, self.N_STATES)."""
-        return _call_many(self._rhs, self.N_STATES, self.N_STATES, self.N_PARAMS, ts, ys, p,
-                          out)
+        return _call_many(self, self._rhs, self.N_STATES, ts, ys, p, out)
 
     def jac_values(self, double t, y, p, out=None):
         """Nonzero Jacobian values in the order of self.JAC_INDICES / self.JAC_INDPTR (CSC), shape (self.NNZ,)."""
-        return _call_one(self._jac, self.NNZ, self.N_STATES, self.N_PARAMS, t, y, p, out)
+        return _call_one(self, self._jac, self.NNZ, t, y, p, out)
 
     def jac(self, double t, y, p, out=None):
         """Dense Jacobian df/dy, shape (self.N_STATES, self.N_STATES); ``out`` is filled if given."""
@@ -223,26 +283,27 @@ cdef class Kernel:
 
     def outputs(self, double t, y, p, out=None):
         """Output signals at one state (see OUTPUT_NAMES in the variant's meta.json)."""
-        return _call_one(self._outputs, self.N_OUTPUTS, self.N_STATES, self.N_PARAMS, t, y, p,
-                         out)
+        return _call_one(self, self._outputs, self.N_OUTPUTS, t, y, p, out)
 
     def outputs_many(self, ts, ys, p, out=None):
         """Output signals at many samples: ts (m,), ys (m, self.N_STATES) -> (m, self.N_OUTPUTS)."""
-        return _call_many(self._outputs, self.N_OUTPUTS, self.N_STATES, self.N_PARAMS, ts, ys,
-                          p, out)
+        return _call_many(self, self._outputs, self.N_OUTPUTS, ts, ys, p, out)
 
     def rhs_repeat(self, double t, y, p, long count):
         """Evaluate the rhs ``count`` times in C (to time one call without Python overhead)."""
         cdef cnp.ndarray ya = _arg(y, 1, self.N_STATES, 0, "y")
         cdef cnp.ndarray pa = _arg(p, 1, self.N_PARAMS, 0, "p")
         cdef cnp.ndarray oa = _out(None, 1, self.N_STATES, 0, "out")
+        cdef cnp.ndarray qa = self._new_q()
         cdef long i
         cdef double *yp = _ptr(ya)
         cdef double *pp = _ptr(pa)
+        cdef double *qp = _ptr(qa)
         cdef double *op = _ptr(oa)
         with nogil:
+            self._prepare(pp, qp)
             for i in range(count):
-                self._rhs(t, yp, pp, op)
+                self._rhs(t, yp, pp, qp, op)
         return oa
 
     def RungeKutta(self, str method, double t0, y0, p, double rtol, atol, double hmax=0.0,
@@ -278,8 +339,8 @@ cdef class RungeKutta:
     cdef ep_rk s
     cdef Kernel k
     cdef Py_ssize_t n
-    cdef object _work, _atol, _p
-    cdef double[::1] work_v
+    cdef object _work, _atol, _p, _q
+    cdef double[::1] work_v, q_v
     cdef const double[::1] atol_v, p_v
 
     def __init__(self, Kernel kernel, str method, double t0, y0, p, double rtol, atol,
@@ -301,11 +362,15 @@ cdef class RungeKutta:
         self._p = np.array(_contiguous(p, self.k.N_PARAMS, "p"))
         self.atol_v = self._atol
         self.p_v = self._p
+        self._q = kernel._new_q()
+        self.q_v = self._q
+        kernel._prepare(&self.p_v[0], &self.q_v[0])
         cdef int m = RK_METHODS[method]
         self._work = np.empty(ep_rk_work_size(m, self.n))
         self.work_v = self._work
         with nogil:
-            ep_rk_init(&self.s, m, <int> self.n, t0, &yv[0], &self.p_v[0], <ep_rhs_fn> self.k._rhs, rtol,
+            ep_rk_init(&self.s, m, <int> self.n, t0, &yv[0], &self.p_v[0], &self.q_v[0],
+                       <ep_rhs_fn> self.k._rhs, rtol,
                        &self.atol_v[0], hmax, h0, &self.work_v[0])
 
     def advance(self, double t_end, t_out, long max_steps=1000000000):
@@ -332,7 +397,8 @@ cdef class RungeKutta:
         cdef int status
         cdef double dummy = 0.0
         with nogil:
-            status = ep_rk_advance(&self.s, <ep_rhs_fn> self.k._rhs, &self.p_v[0], t_end,
+            status = ep_rk_advance(&self.s, <ep_rhs_fn> self.k._rhs, &self.p_v[0],
+                                   &self.q_v[0], t_end,
                                    &tv[0] if n_out else &dummy, n_out,
                                    &ov[0, 0] if n_out else &dummy, &written, max_steps)
         return out[:written], status

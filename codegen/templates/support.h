@@ -13,9 +13,18 @@
 static inline double ep_hertz15(double d) { return d > 0.0 ? d * sqrt(d) : 0.0; }
 static inline double ep_hertz15_d(double d) { return d > 0.0 ? sqrt(d) : 0.0; }
 
+/* u wrapped into [0, 2 pi): the value of fmod(u, 2 pi) (+ 2 pi when negative), bit for
+ * bit but for the sign of a zero, at a tenth of its cost for |u| ~ 1e3 (glibc's fmod
+ * divides bit by bit).  floor(u / 2 pi) is the quotient or one above it (the division
+ * rounds, never below an integer); fma() forms u - q 2 pi with one rounding, which is
+ * exact for the true quotient (the remainder is representable) and, one above, exact
+ * by Sterbenz's lemma, so that adding 2 pi back restores the remainder exactly.
+ * Checked against fmod on 4.4e7 arguments (huge, negative, next to multiples of 2 pi):
+ * tests/test_codegen.py::test_wrap_matches_fmod. */
 static inline double ep_wrap(double u) {
-    double w = fmod(u, 2.0 * M_PI);
-    return w < 0.0 ? w + 2.0 * M_PI : w;
+    const double two_pi = 2.0 * M_PI;
+    double r = fma(-floor(u / two_pi), two_pi, u);
+    return r < 0.0 ? r + two_pi : r;
 }
 
 /* Tukey spall profile over [0, width] of the wrapped angle u, taper ratio in [0, 1]. */

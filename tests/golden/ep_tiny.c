@@ -10,77 +10,79 @@
 #include "support.h"
 #include "ep_tiny.h"
 
+/* Parameter-only values (16) of the functions below, computed once per
+ * parameter vector: q = prepare(p).  They read p only at the indices in ep_prep_deps. */
+void ep_prepare(const double *p, double *q)
+{
+    q[0] = (1.0/p[0]);
+    q[1] = 2*p[6];
+    q[2] = p[0]*q[1];
+    q[3] = (p[6]*p[6]);
+    q[4] = p[0]*q[3];
+    q[5] = (1.0/p[1]);
+    q[6] = p[1]*q[3];
+    q[7] = p[1]*q[1];
+    q[8] = -p[2];
+    q[9] = p[0]*q[3] + q[8];
+    q[10] = p[1]*q[3] + q[8];
+    q[11] = -p[3]*q[0];
+    q[12] = -q[1];
+    q[13] = -p[3]*q[5];
+    q[14] = q[0]*q[9];
+    q[15] = q[5]*q[10];
+}
+
 /* Right-hand side dy/dt = f(t, y, p) of the first-order system, 8 states. */
-void ep_rhs(double t, const double *y, const double *p, double *dy)
+void ep_rhs(double t, const double *y, const double *p, const double *q, double *dy)
 {
     dy[0] = y[4];
     dy[1] = y[5];
     dy[2] = y[6];
     dy[3] = y[7];
-    const double tmp0 = (1.0/p[0]);
-    const double tmp1 = 2*p[6];
-    const double tmp2 = p[0]*tmp1;
-    const double tmp3 = (p[6]*p[6]);
-    const double tmp4 = p[0]*tmp3;
     const double tmp5 = p[5]*ep_hertz15(-p[4] + y[0] - y[2]);
-    const double tmp6 = (1.0/p[1]);
-    const double tmp7 = p[1]*tmp3;
-    const double tmp8 = p[1]*tmp1;
-    dy[4] = tmp0*(-p[3]*y[4] - p[2]*y[0] + y[0]*tmp4 + tmp2*y[5] - tmp5);
-    dy[5] = tmp0*(-p[3]*y[5] - p[2]*y[1] + y[1]*tmp4 - tmp2*y[4]);
-    dy[6] = tmp6*(-p[3]*y[6] - p[2]*y[2] + y[2]*tmp7 + tmp5 + tmp8*y[7]);
-    dy[7] = tmp6*(-p[3]*y[7] - p[2]*y[3] + y[3]*tmp7 - tmp8*y[6]);
+    dy[4] = q[0]*(-p[3]*y[4] - p[2]*y[0] + y[0]*q[4] + q[2]*y[5] - tmp5);
+    dy[5] = q[0]*(-p[3]*y[5] - p[2]*y[1] + y[1]*q[4] - q[2]*y[4]);
+    dy[6] = q[5]*(-p[3]*y[6] - p[2]*y[2] + y[2]*q[6] + tmp5 + q[7]*y[7]);
+    dy[7] = q[5]*(-p[3]*y[7] - p[2]*y[3] + y[3]*q[6] - q[7]*y[6]);
 }
 
 /* Nonzeros of the Jacobian df/dy in compressed-column order (18 values). */
-void ep_jac(double t, const double *y, const double *p, double *jv)
+void ep_jac(double t, const double *y, const double *p, const double *q, double *jv)
 {
-    const double tmp0 = (1.0/p[0]);
     const double tmp1 = (3.0/2.0)*p[5]*ep_hertz15_d(-p[4] + y[0] - y[2]);
     const double tmp2 = -tmp1;
-    const double tmp3 = (p[6]*p[6]);
-    const double tmp4 = -p[2];
-    const double tmp5 = p[0]*tmp3 + tmp4;
-    const double tmp6 = (1.0/p[1]);
-    const double tmp7 = p[1]*tmp3 + tmp4;
-    const double tmp8 = -p[3]*tmp0;
-    const double tmp9 = 2*p[6];
-    const double tmp10 = -tmp9;
-    const double tmp11 = -p[3]*tmp6;
-    jv[0] = tmp0*(tmp2 + tmp5);
-    jv[1] = tmp1*tmp6;
-    jv[2] = tmp0*tmp5;
-    jv[3] = tmp0*tmp1;
-    jv[4] = tmp6*(tmp2 + tmp7);
-    jv[5] = tmp6*tmp7;
+    jv[0] = q[0]*(tmp2 + q[9]);
+    jv[1] = tmp1*q[5];
+    jv[2] = q[14];
+    jv[3] = q[0]*tmp1;
+    jv[4] = q[5]*(tmp2 + q[10]);
+    jv[5] = q[15];
     jv[6] = 1;
-    jv[7] = tmp8;
-    jv[8] = tmp10;
+    jv[7] = q[11];
+    jv[8] = q[12];
     jv[9] = 1;
-    jv[10] = tmp9;
-    jv[11] = tmp8;
+    jv[10] = q[1];
+    jv[11] = q[11];
     jv[12] = 1;
-    jv[13] = tmp11;
-    jv[14] = tmp10;
+    jv[13] = q[13];
+    jv[14] = q[12];
     jv[15] = 1;
-    jv[16] = tmp9;
-    jv[17] = tmp11;
+    jv[16] = q[1];
+    jv[17] = q[13];
 }
 
 /* Output signals (9 values); evaluates the accelerations first. */
-void ep_outputs(double t, const double *y, const double *p, double *out)
+void ep_outputs(double t, const double *y, const double *p, const double *q, double *out)
 {
     double dy[8];
-    ep_rhs(t, y, p, dy);
-    const double tmp0 = 2*p[6];
-    const double tmp1 = (p[6]*p[6]);
-    const double tmp2 = dy[5] - y[1]*tmp1 + tmp0*y[4];
+    ep_rhs(t, y, p, q, dy);
+    const double tmp2 = dy[5] - y[1]*q[3] + q[1]*y[4];
     const double tmp3 = p[6]*t;
     const double tmp4 = sin(tmp3);
-    const double tmp5 = dy[4] - y[0]*tmp1 - tmp0*y[5];
+    const double tmp5 = dy[4] - y[0]*q[3] - q[1]*y[5];
     const double tmp6 = cos(tmp3);
-    const double tmp7 = dy[7] - y[3]*tmp1 + tmp0*y[6];
-    const double tmp8 = dy[6] - y[2]*tmp1 - tmp0*y[7];
+    const double tmp7 = dy[7] - y[3]*q[3] + q[1]*y[6];
+    const double tmp8 = dy[6] - y[2]*q[3] - q[1]*y[7];
     out[0] = -tmp2*tmp4 + tmp5*tmp6;
     out[1] = tmp2*tmp6 + tmp4*tmp5;
     out[2] = -tmp4*tmp7 + tmp6*tmp8;
@@ -93,8 +95,9 @@ void ep_outputs(double t, const double *y, const double *p, double *out)
 }
 
 /* What the runtime (codegen/templates/runtime.pyx) reads when it loads this kernel. */
-const int ep_abi = 1;
-const long ep_sizes[4] = { 8, 7, 18, 9 };
+const int ep_abi = 2;
+const long ep_sizes[6] = { 8, 7, 18, 9, 16, 5 };
 const char ep_code_hash[] = "<code hash>";
 const int ep_jac_indices[18] = { 4, 6, 5, 4, 6, 7, 0, 4, 5, 1, 4, 5, 2, 6, 7, 3, 6, 7 };
 const int ep_jac_indptr[9] = { 0, 2, 3, 5, 6, 9, 12, 15, 18 };
+const int ep_prep_deps[5] = { 0, 1, 2, 3, 6 };

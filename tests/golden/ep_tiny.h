@@ -11,7 +11,9 @@
 #define EP_N_PARAMS 7
 #define EP_NNZ 18
 #define EP_N_OUTPUTS 9
-void ep_rhs(double t, const double *y, const double *p, double *dy);
-void ep_jac(double t, const double *y, const double *p, double *jv);
-void ep_outputs(double t, const double *y, const double *p, double *out);
+#define EP_N_PREPARED 16
+void ep_prepare(const double *p, double *q);
+void ep_rhs(double t, const double *y, const double *p, const double *q, double *dy);
+void ep_jac(double t, const double *y, const double *p, const double *q, double *jv);
+void ep_outputs(double t, const double *y, const double *p, const double *q, double *out);
 #endif
