@@ -1,14 +1,21 @@
-"""Compiler flags measured, not assumed: -O2 against -O3 (the default) and -march=native
-(with and without FMA contraction).
+"""Compiler flags measured, not assumed: the kernel of one variant under each flag set.
 
-Each flag set builds the same variant (every fault kind on planet 1, constant mesh: 70
-states) in its own folder, in its own process, then times, side by side in one run:
-the C kernel in a C loop (``rhs_repeat``), the Jacobian values through the wrapper,
-and 0.2 s simulated with the compiled dopri5.  The results of each flag set are compared
-with -O2's: bitwise, and as the largest relative difference.
+The constant-mesh variant with every fault kind on planet 1 (70 states) is built once;
+its generated kernel source is then compiled with each flag set below and
 
-Run: ``.venv/bin/python bench/bench_flags.py`` (about 4 minutes: five builds, then
-three interleaved rounds of timing).
+1. **per call, side by side in one process** (``bench/kernel_ab.c``: every flag set's
+   kernel linked into one program under its own symbol names, timed round robin, best
+   of 500 rounds): rhs and Jacobian values at the seeded state of the test suite, and a
+   bitwise comparison with the baseline (``-O3``) over 300 states;
+2. **end to end**: 0.2 s simulated with the compiled dopri5 (``bench/rk_share.c`` with
+   the template ``rk.c`` at the project's flags, as in the runtime, and the kernel at the
+   flag set's), flag sets interleaved over three rounds, best kept; the recorded
+   trajectory compared bit for bit (checksum) with the baseline's.
+
+Machine speed drifts (up to 2-4x between phases on this machine): only the ratios of
+part 1 are safe; part 2's are per round and move with the drift.
+
+Run: ``.venv/bin/python bench/bench_flags.py`` (about 2 minutes once the variant is built).
 """
 
 from __future__ import annotations
@@ -18,97 +25,107 @@ import os
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 
-FLAG_SETS = {"-O2": ["-O2"], "-O3 (default)": ["-O3"], "-O2 -march=native": ["-O2", "-march=native"],
-             "-O3 -march=native": ["-O3", "-march=native"],
-             "-O3 -march=native -ffp-contract=off": ["-O3", "-march=native", "-ffp-contract=off"]}
-"""``-ffp-contract=off`` keeps the native instruction set (AVX2 here) but forbids fusing a
-multiply and an add into one FMA, the one change of rounding -march=native brings."""
-
-CHILD = r"""
-import json, sys, time, timeit
-import numpy as np
-import epicycle.codegen.compile as comp
-opt = json.loads(sys.argv[1])
-comp.CFLAGS = [f for f in comp.CFLAGS if not f.startswith("-O")] + opt
-from epicycle.codegen.build import ALL_FAULTS, get_variant
-from epicycle.model import ModelOptions, build
-sys.path.insert(0, sys.argv[3] + "/tests")
-from test_codegen import random_state, random_values
-rng = np.random.default_rng(7)
-opts = ModelOptions(faults=ALL_FAULTS, mesh="constant")
-t0 = time.perf_counter()
-m = get_variant(opts)
-t_build = time.perf_counter() - t0
-system = build(opts)
-v, _ = random_values(system, rng)
-p = m.pack(v, [])
-y = random_state(system, rng)
-best = lambda f, n: min(timeit.repeat(f, number=n, repeat=7)) / n
-jout = np.empty(m.module.NNZ)
-t_out = 0.1 + np.arange(1, 2001) / 1e4
-stats = {}
-def run():
-    rk = m.module.RungeKutta("dopri5", 0.1, y, p, 1e-6, np.full(m.n_states, 1e-9))
-    out = rk.advance(float(t_out[-1]), t_out)[0]
-    stats.update(rk.stats)
-    return out
-res = {"build_s": t_build,
-       "kernel_us": best(lambda: m.module.rhs_repeat(0.1, y, p, 10000), 30) / 10000 * 1e6,
-       "jac_us": best(lambda: m.jac_values(0.1, y, p, jout), 20000) * 1e6,
-       "dopri5_s": min(timeit.repeat(run, number=1, repeat=3))}
-res["nfev"] = stats["nfev"]
-np.savez(sys.argv[2], rhs=m.rhs(0.1, y, p), jac=m.jac_values(0.1, y, p), end=run()[-1])
-print(json.dumps(res))
-"""
-
+FLAG_SETS = {
+    "-O3 (the baseline)": ["-O3"],
+    "-O2": ["-O2"],
+    "-O3 -march=x86-64-v3 -ffp-contract=off (default on x86-64-v3 CPUs)":
+        ["-O3", "-march=x86-64-v3", "-ffp-contract=off"],
+    "-O3 -march=native (FMA contraction on)": ["-O3", "-march=native"],
+    "-O3 -march=native -ffp-contract=off": ["-O3", "-march=native", "-ffp-contract=off"],
+}
+"""``-ffp-contract=off`` keeps the wider instruction set but forbids fusing a multiply and
+an add into one FMA, the one change of rounding -march brings."""
 
 ROUNDS = 3
-"""Each flag set's process runs once per round, flag sets interleaved; the best of the
-rounds is kept (the first round also builds, and its build time is reported)."""
 
 
 def main():
-    results, arrays = {}, {}
+    from epicycle.codegen.build import ALL_FAULTS, get_variant
+    from epicycle.codegen.compile import CFLAGS, TEMPLATES
+    from epicycle.model import ModelOptions, build
+    sys.path.insert(0, str(ROOT / "tests"))
+    from test_codegen import random_state, random_values  # seeded helpers of the test suite
+
+    rng = np.random.default_rng(7)
+    opts = ModelOptions(faults=ALL_FAULTS, mesh="constant")
+    m = get_variant(opts)
+    system = build(opts)
+    v, _ = random_values(system, rng)
+    p = m.pack(v, [])
+    y = random_state(system, rng)
+    k = m.module
+    folder = Path(k.path).parent
+    module = Path(k.path).name[: -len("_kernel.so")]
+    src = folder / f"{module}.c"
+    cc = os.environ.get("CC", "gcc")
+    base = [f for f in CFLAGS if not f.startswith("-O")]
+    names = list(FLAG_SETS)
     with tempfile.TemporaryDirectory() as tmp:
-        for rnd in range(ROUNDS):
-            for i, (name, flags) in enumerate(FLAG_SETS.items()):
-                env = dict(os.environ, EPICYCLE_GENERATED_DIR=str(Path(tmp) / f"gen{i}"))
-                npz = Path(tmp) / f"r{i}.npz"
-                proc = subprocess.run([sys.executable, "-c", CHILD, json.dumps(flags), str(npz),
-                                       str(ROOT)], env=env, capture_output=True, text=True)
-                if proc.returncode != 0:
-                    raise SystemExit(f"{name}: failed\n{proc.stderr[-2000:]}")
-                r = json.loads(proc.stdout.strip().splitlines()[-1])
-                if rnd == 0:
-                    results[name] = r
-                    arrays[name] = dict(np.load(npz))
-                else:
-                    for k in ("kernel_us", "jac_us", "dopri5_s"):
-                        results[name][k] = min(results[name][k], r[k])
-    base = arrays["-O2"]
-    print("| flags | build | kernel rhs | Jacobian values | dopri5, 0.2 s | kernel share of "
-          "dopri5 (estimate: calls x kernel at one state / wall; bench_rk.py times it in the "
-          "run) | identical to -O2 | largest relative difference (rhs, jac, end state) |")
-    print("|---|---|---|---|---|---|---|---|")
-    for name, r in results.items():
-        a = arrays[name]
-        same = all(np.array_equal(a[k], base[k]) for k in base)
-        diff = [float(np.max(np.abs(a[k] - base[k])) / np.max(np.abs(base[k]))) for k in
-                ("rhs", "jac", "end")]
-        print(f"| {name} | {r['build_s']:.1f} s | {r['kernel_us']:.3f} us | {r['jac_us']:.3f} us "
-              f"| {r['dopri5_s']:.3f} s | {r['nfev'] * r['kernel_us'] * 1e-6 / r['dopri5_s']:.2f} "
-              f"| {'yes' if same else 'no'} | "
-              f"{diff[0]:.1e}, {diff[1]:.1e}, {diff[2]:.1e} |")
-    o2 = results["-O2"]
-    for name, r in results.items():
-        print(f"RATIO {name} / -O2: kernel {r['kernel_us'] / o2['kernel_us']:.2f}, Jacobian "
-              f"{r['jac_us'] / o2['jac_us']:.2f}, dopri5 {r['dopri5_s'] / o2['dopri5_s']:.2f}")
+        tmp = Path(tmp)
+        y.tofile(tmp / "y.bin")
+        p.tofile(tmp / "p.bin")
+        objs, gcc_s = [], {}
+        for i, name in enumerate(names):
+            obj = tmp / f"s{i}.o"
+            ren = [f"-D{s}=s{i}_{s[3:]}" for s in ("ep_rhs", "ep_jac", "ep_outputs", "ep_prepare")]
+            ren += [f"-D{s}=s{i}_{s}" for s in ("ep_abi", "ep_sizes", "ep_code_hash", "ep_isa",
+                                                "ep_jac_indices", "ep_jac_indptr",
+                                                "ep_prep_deps")]
+            t0 = time.perf_counter()
+            subprocess.run([cc, *base, *FLAG_SETS[name], *ren, f"-I{folder}", "-c", str(src),
+                            "-o", str(obj)], check=True)
+            gcc_s[name] = time.perf_counter() - t0
+            objs.append(obj)
+            # the same kernel alone, for the end-to-end harness
+            subprocess.run([cc, *base, *FLAG_SETS[name], f"-I{folder}", "-c", str(src), "-o",
+                            str(tmp / f"k{i}.o")], check=True)
+            subprocess.run([cc, *CFLAGS, f"-I{TEMPLATES}", str(ROOT / "bench" / "rk_share.c"),
+                            str(TEMPLATES / "rk.c"), str(tmp / f"k{i}.o"), "-o",
+                            str(tmp / f"rk{i}"), "-lm"], check=True)
+        ab = tmp / "kernel_ab"
+        subprocess.run([cc, "-O2", f"-DNSETS={len(names)}", f"-DNSTATES={k.N_STATES}",
+                        f"-DNNZ={k.NNZ}", f"-DNPREP={max(k.N_PREPARED, 1)}",
+                        str(ROOT / "bench" / "kernel_ab.c"), *map(str, objs), "-o", str(ab),
+                        "-lm"], check=True)
+        out = subprocess.run([str(ab), str(tmp / "y.bin"), str(tmp / "p.bin"), str(k.N_PARAMS)],
+                             check=True, capture_output=True, text=True).stdout
+        per_call = [json.loads(line) for line in out.splitlines()]
+        e2e = {}
+        for _ in range(ROUNDS):
+            for i, name in enumerate(names):
+                r = json.loads(subprocess.run(
+                    [str(tmp / f"rk{i}"), str(tmp / "y.bin"), str(tmp / "p.bin"),
+                     str(k.N_STATES), str(k.N_PARAMS), str(k.N_PREPARED), "1", "0.1", "0.3",
+                     "2000", "1"], check=True, capture_output=True, text=True).stdout)
+                if name not in e2e or r["wall_s"] < e2e[name]["wall_s"]:
+                    e2e[name] = r
+    ref = per_call[0]
+    print(f"{module}: {k.N_STATES} states, {k.NNZ} Jacobian values; base flags "
+          f"{' '.join(base)}")
+    print("\n| flags | gcc | rhs per call | Jacobian values | ratio to -O3 (rhs, Jacobian) | "
+          "identical to -O3 (300 states; 0.2 s trajectory) | dopri5, 0.2 s | kernel share "
+          "of dopri5 (timed in the run) |\n|---|---|---|---|---|---|---|---|")
+    for i, name in enumerate(names):
+        r, e = per_call[i], e2e[name]
+        same_traj = e["checksum"] == e2e[names[0]]["checksum"]
+        end_diff = max(abs(a - b) / max(abs(b), 1e-300)
+                       for a, b in zip(e["end"], e2e[names[0]]["end"]))
+        nd = r["states_differing"]
+        same_calls = "yes" if nd == 0 else f"no ({nd} states)"
+        same_run = "yes" if same_traj else f"no (end {end_diff:.1e} relative)"
+        print(f"| {name} | {gcc_s[name]:.1f} s | {r['rhs_us']:.3f} us | {r['jac_us']:.3f} us | "
+              f"{r['rhs_us'] / ref['rhs_us']:.2f}, {r['jac_us'] / ref['jac_us']:.2f} | "
+              f"{same_calls}; {same_run} | {e['wall_s']:.3f} s | {e['kernel_share']:.3f} |")
+    for i, name in enumerate(names):
+        print(f"RATIO {name} / -O3: rhs {per_call[i]['rhs_us'] / ref['rhs_us']:.2f}, Jacobian "
+              f"{per_call[i]['jac_us'] / ref['jac_us']:.2f}")
 
 
 if __name__ == "__main__":

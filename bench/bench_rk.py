@@ -2,13 +2,13 @@
 
 The constant-mesh variant with every fault kind on planet 1 (70 states), 0.2 s simulated
 from the seeded state of the test suite at rtol 1e-6, atol 1e-9 (as ``bench_peers.py``).
-A small C harness (``bench/rk_share.c``) is compiled with the project's flags
-(``epicycle.codegen.compile.CFLAGS``) against the template ``codegen/templates/rk.c``
-and the variant's generated kernel source; it times every rhs call inside the run with
-the time-stamp counter and subtracts the cost of an empty timed call.  The estimate the
-earlier benches used (rhs calls x the kernel's cost at one state in a C loop, over the
-wall time) is printed beside it: the kernel costs more along a trajectory (contacts
-open and close, the angles grow) than at the one seeded state.
+A small C harness (``bench/rk_share.c``) is compiled against the template
+``codegen/templates/rk.c`` (with the runtime's flags, ``CFLAGS``) and the variant's
+generated kernel source (with a kernel's flags, ``kernel_cflags``); it times every rhs
+call inside the run with the time-stamp counter and subtracts the cost of an empty
+timed call.  The estimate the earlier benches used (rhs calls x the kernel's cost at
+one state in a C loop, over the wall time) is printed beside it: the kernel costs more
+along a trajectory (contacts open and close, the angles grow) than at the seeded state.
 
 Run: ``.venv/bin/python bench/bench_rk.py`` (about a minute once the variant is built).
 """
@@ -31,7 +31,7 @@ ROUNDS = 5
 
 def main():
     from epicycle.codegen.build import ALL_FAULTS, get_variant
-    from epicycle.codegen.compile import CFLAGS, TEMPLATES
+    from epicycle.codegen.compile import CFLAGS, TEMPLATES, kernel_cflags
     from epicycle.model import ModelOptions, build
     sys.path.insert(0, str(ROOT / "tests"))
     from test_codegen import random_state, random_values  # seeded helpers of the test suite
@@ -53,10 +53,12 @@ def main():
         y.tofile(tmp / "y.bin")
         p.tofile(tmp / "p.bin")
         exe = tmp / "rk_share"
-        cmd = [cc, *[f for f in CFLAGS if f != "-fPIC"], f"-I{TEMPLATES}", f"-I{folder}",
-               str(ROOT / "bench" / "rk_share.c"), str(TEMPLATES / "rk.c"),
-               str(folder / f"{module}.c"), "-o", str(exe), "-lm"]
-        subprocess.run(cmd, check=True)
+        # the kernel with a variant's flags (kernel_cflags), the loop with the runtime's
+        subprocess.run([cc, *kernel_cflags(k.ISA), f"-I{folder}", "-c", str(folder / f"{module}.c"),
+                        "-o", str(tmp / "kernel.o")], check=True)
+        subprocess.run([cc, *CFLAGS, f"-I{TEMPLATES}", str(ROOT / "bench" / "rk_share.c"),
+                        str(TEMPLATES / "rk.c"), str(tmp / "kernel.o"), "-o", str(exe), "-lm"],
+                       check=True)
         kernel_us = min(timeit.repeat(lambda: k.rhs_repeat(0.1, y, p, 10000), number=3,
                                       repeat=7)) / 30000 * 1e6
         for name, method in k.RK_METHODS.items():
@@ -69,7 +71,8 @@ def main():
                 raise SystemExit(f"{name}: the run stopped early: {r}")
             rows.append((name, r, r["nfev"] * kernel_us * 1e-6 / r["wall_s"]))
     print(f"{Path(k.path).name}: {k.N_STATES} states, {k.N_PREPARED} prepared values")
-    print(f"flags: {' '.join(CFLAGS)}; kernel at the seeded state, C loop: {kernel_us:.3f} us")
+    print(f"kernel flags: {' '.join(kernel_cflags(k.ISA))}; loop (rk.c) flags: {' '.join(CFLAGS)}")
+    print(f"kernel at the seeded state, C loop: {kernel_us:.3f} us")
     print("\n| method | wall, 0.2 s | rhs calls | kernel share, timed in the run | "
           "estimate: calls x kernel at one state / wall |\n|---|---|---|---|---|")
     for name, r, est in rows:

@@ -111,8 +111,17 @@ int main(int argc, char **argv)
             best_share = share;
         }
     }
+    unsigned long long h = 1469598103934665603ULL;       /* FNV-1a of the recorded states */
+    const unsigned char *bytes = (const unsigned char *)y_out;
+    for (size_t i = 0; i < sizeof(double) * (size_t)written * (size_t)n; i++) {
+        h ^= bytes[i];
+        h *= 1099511628211ULL;
+    }
     printf("{\"status\": %d, \"written\": %ld, \"nfev\": %ld, \"wall_s\": %.6f, "
-           "\"kernel_share\": %.4f, \"timing_overhead_ticks\": %.1f}\n",
-           status, written, nfev, best_wall, best_share, per_call_overhead);
+           "\"kernel_share\": %.4f, \"timing_overhead_ticks\": %.1f, \"checksum\": \"%016llx\", "
+           "\"end\": [%.17g, %.17g]}\n",
+           status, written, nfev, best_wall, best_share, per_call_overhead, h,
+           written ? y_out[(size_t)(written - 1) * (size_t)n] : 0.0,
+           written ? y_out[(size_t)(written - 1) * (size_t)n + 1] : 0.0);
     return 0;
 }

@@ -232,7 +232,7 @@ def _build(options, key, hashes, root, use_cse, verbose, progress) -> CompiledMo
     if tmp.exists():
         shutil.rmtree(tmp)
     write(src, tmp)
-    timings.update(compile_variant(tmp, module))
+    timings.update(compile_variant(tmp, module, level=src.meta["isa"]))
     try:
         os.rename(tmp, folder)  # atomic: concurrent builders never see half a folder
     except OSError:
@@ -261,7 +261,7 @@ def compile_source(src, folder: Path):
     from epicycle.codegen.generate import write
     folder = Path(folder)
     write(src, folder)
-    compile_variant(folder, src.module)
+    compile_variant(folder, src.module, level=src.meta["isa"])
     attach(variant_hash(src.meta["options"], file_hashes(), cse=src.meta["cse"]), src.module,
            folder)
     return _load(folder, src.module)
@@ -296,6 +296,12 @@ def main(argv=None) -> int:
     custom = any(x is not None for x in (args.planets, args.balls, args.support, args.omega)) \
         or args.fault
     if not args.docs_only:
+        from epicycle.codegen.compile import isa
+        try:
+            isa()                       # EPICYCLE_ISA, checked before any derivation
+        except ValueError as exc:
+            print(f"python codegen/build.py: error: {exc}", file=sys.stderr)
+            return 2
         if custom:
             kw = {k: v for k, v in (("planets", args.planets), ("balls", args.balls),
                                     ("support", args.support), ("omega", args.omega))

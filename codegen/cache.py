@@ -61,8 +61,10 @@ def file_hashes() -> dict[str, str]:
 def variant_hash(options: dict, hashes: dict | None = None, cse: bool = True) -> str:
     hashes = file_hashes() if hashes is None else hashes
     import numpy  # the wrapper is compiled against numpy's C API
+
+    from .compile import isa  # kernels are compiled for this machine's ISA level
     blob = json.dumps({"files": hashes, "options": options, "generator": GENERATOR_VERSION,
-                       "cse": cse, "numpy": numpy.__version__}, sort_keys=True)
+                       "cse": cse, "numpy": numpy.__version__, "isa": isa()}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()
 
 

@@ -34,6 +34,53 @@ CFLAGS = ["-O3", "-fPIC", "-fno-math-errno", "-std=gnu99"]
 """
 
 
+ISA_FLAGS = {"x86-64-v3": ["-march=x86-64-v3", "-ffp-contract=off"]}
+"""Kernel flags per instruction-set level (measured: ``bench/bench_flags.py``; the
+in-process comparison in docs/performance.md).  ``x86-64-v3`` (AVX2, FMA, BMI; every
+x86-64 CPU since about 2015) with ``-ffp-contract=off``: gcc may use the wider
+instructions but never fuses a multiply and an add, so results stay bit-identical to
+the baseline build (checked: rhs and Jacobian at 300 states, a 0.2 s trajectory) while
+the rhs takes 0.85x and the Jacobian 0.90x as long (``floor`` becomes one instruction,
+the VEX forms save register moves).  The level is chosen per machine (:func:`isa`) and
+enters the variant's source key and code hash, and the kernel records it
+(``ep_isa``): a Dask worker on a CPU without it computes another key and builds its own,
+and a kernel copied onto such a CPU is refused when it is loaded, never run."""
+
+_V3_CPU_FLAGS = {"avx", "avx2", "bmi1", "bmi2", "f16c", "fma", "abm", "movbe", "xsave",
+                 "cx16", "lahf_lm", "popcnt", "sse4_1", "sse4_2", "ssse3"}
+
+
+def isa() -> str:
+    """The instruction-set level kernels are built for on this machine: ``"x86-64-v3"``
+    when this is an x86-64 Linux machine whose CPU has every feature of it (read from
+    /proc/cpuinfo), else ``""`` (the compiler's baseline).  ``EPICYCLE_ISA=baseline``
+    forces the baseline (for a cluster of mixed CPUs sharing one generated folder)."""
+    import platform
+    forced = os.environ.get("EPICYCLE_ISA", "")
+    if forced not in ("", "baseline", "x86-64-v3"):
+        raise ValueError(f"EPICYCLE_ISA = {forced!r}: must be 'baseline' or 'x86-64-v3' "
+                         "(or unset: chosen from the CPU)")
+    if forced == "baseline" or platform.machine().lower() not in ("x86_64", "amd64"):
+        return ""
+    try:
+        with open("/proc/cpuinfo") as f:
+            flags = next((ln.split(":", 1)[1].split() for ln in f if ln.startswith("flags")),
+                         [])
+    except OSError:
+        return ""
+    has = _V3_CPU_FLAGS.issubset(flags)
+    if forced == "x86-64-v3" and not has:
+        raise ValueError("EPICYCLE_ISA = 'x86-64-v3': this CPU lacks "
+                         + ", ".join(sorted(_V3_CPU_FLAGS - set(flags))))
+    return "x86-64-v3" if has else ""
+
+
+def kernel_cflags(level: str | None = None) -> list[str]:
+    """Flags of a variant's kernel: :data:`CFLAGS` and those of the ISA level."""
+    level = isa() if level is None else level
+    return CFLAGS + ISA_FLAGS.get(level, [])
+
+
 class CompileError(RuntimeError):
     """A compile step failed; the message carries the compiler's output."""
 
@@ -54,14 +101,16 @@ def kernel_path(folder: Path, module: str) -> Path:
     return Path(folder) / f"{module}{KERNEL_SUFFIX}"
 
 
-def compile_variant(folder: Path, module: str, cc: str | None = None) -> dict:
-    """Build ``folder/<module>_kernel.so`` (the C kernel alone, run by :func:`runtime`);
+def compile_variant(folder: Path, module: str, cc: str | None = None,
+                    level: str | None = None) -> dict:
+    """Build ``folder/<module>_kernel.so`` (the C kernel alone, run by :func:`runtime`)
+    for the ISA ``level`` (default :func:`isa`, which the generated source records);
     returns the time of each step (s)."""
     folder = Path(folder)
     cc = cc or os.environ.get("CC", "gcc")
     t0 = time.perf_counter()
     target = kernel_path(folder, module)
-    _run([cc, *CFLAGS, "-shared", f"-I{folder}", str(folder / f"{module}.c"), "-o",
+    _run([cc, *kernel_cflags(level), "-shared", f"-I{folder}", str(folder / f"{module}.c"), "-o",
           str(target), "-lm"], cc, folder / f"{module}.c")
     return {"gcc compile + link": time.perf_counter() - t0}
 

@@ -24,6 +24,7 @@ from epicycle.model import backend
 from epicycle.model.symbols import Table, TableD, check_identifier, t
 
 from .cache import GENERATOR_VERSION, REBUILD_COMMAND, code_hash
+from .compile import isa
 from .printer import SlotPrinter
 
 TEMPLATES = Path(__file__).resolve().parent / "templates"
@@ -206,7 +207,8 @@ def generate(system, *, model_hash: str, file_hashes: dict, use_cse: bool = True
     output_rows = [{"name": o.name, "unit": o.unit, "doc": o.doc} for o in d.outputs]
     prep_lines = prep.lines if prep is not None else []
     prep_deps = sorted(prep.deps) if prep is not None else []
-    chash = code_hash({"rhs": rhs_lines, "jac": jac_lines, "outputs": out_lines,
+    level = isa()                       # the kernel's instruction-set level (compile.py)
+    chash = code_hash({"rhs": rhs_lines, "jac": jac_lines, "outputs": out_lines, "isa": level,
                        "prepare": prep_lines, "prepare_deps": prep_deps,
                        "states": states, "parameters": [p["name"] for p in param_rows],
                        "tables": table_rows, "output_names": [o["name"] for o in output_rows],
@@ -221,7 +223,7 @@ def generate(system, *, model_hash: str, file_hashes: dict, use_cse: bool = True
         guard=f"{module.upper()}_H", rhs=rhs_lines, jac=jac_lines or ["(void)jv;"],
         outputs=out_lines or ["(void)out;"], jac_indices=indices, jac_indptr=indptr,
         prepare=prep_lines or ["(void)p; (void)q;"], n_prep=len(prep_lines),
-        prep_deps=prep_deps)
+        prep_deps=prep_deps, isa=level)
     files = {
         f"{module}.c": env.get_template("kernel.c.j2").render(**ctx),
         f"{module}.h": env.get_template("kernel.h.j2").render(**ctx),
@@ -240,6 +242,7 @@ def generate(system, *, model_hash: str, file_hashes: dict, use_cse: bool = True
         "outputs": output_rows,
         "jacobian": {"nnz": len(pattern), "indices": indices, "indptr": indptr},
         "prepared": {"n": len(prep_lines), "deps": prep_deps},
+        "isa": level,
     }
     return GeneratedSource(module, files, meta, timings)
 

@@ -499,6 +499,56 @@ def test_wrap_matches_fmod(tmp_path):
         assert _wrap(float(x)) == ref[np.flatnonzero(u == x)[0]]
 
 
+@pytest.mark.slow
+def test_the_isa_build_gives_the_baseline_numbers(small, rng, tmp_path):
+    """The kernel built for this machine's ISA level (-march=x86-64-v3 -ffp-contract=off
+    where the CPU has it) computes bit for bit what the baseline build computes: rhs,
+    Jacobian values and outputs at 30 states, and a short compiled dopri5 run."""
+    import shutil
+
+    from epicycle.codegen.compile import isa, kernel_path, runtime
+    m, system, p = small
+    if not isa():
+        pytest.skip("this machine builds the baseline already")
+    assert m.module.ISA == m.meta["isa"] == isa()
+    module = Path(m.module.path).name[: -len("_kernel.so")]
+    for f in m.folder.iterdir():
+        if f.suffix in (".c", ".h"):
+            shutil.copy(f, tmp_path / f.name)
+    compile_variant(tmp_path, module, level="")
+    base = runtime().Kernel(str(kernel_path(tmp_path, module)))
+    assert base.ISA == m.module.ISA        # the text says what it was generated for
+    for point in range(30):
+        y = random_state(system, rng)
+        for f in ("rhs", "jac_values", "outputs"):
+            np.testing.assert_array_equal(getattr(m.module, f)(0.2, y, p),
+                                          getattr(base, f)(0.2, y, p), err_msg=f"{f}, {point}")
+    y = random_state(system, rng)
+    t_out = np.linspace(0.0, 2e-3, 21)
+    runs = [k.RungeKutta("dopri5", 0.0, y, p, 1e-6, np.full(m.n_states, 1e-9)).advance(
+        2e-3, t_out)[0] for k in (m.module, base)]
+    np.testing.assert_array_equal(runs[0], runs[1])
+
+
+def test_a_kernel_for_another_cpu_is_refused(tmp_path, monkeypatch):
+    """A kernel whose recorded ISA level this CPU lacks is refused when loaded (never run),
+    with the level named; EPICYCLE_ISA takes 'baseline' or 'x86-64-v3' only."""
+    from epicycle.codegen import compile as comp
+    src = generate(tiny_system(), model_hash="2" * 64, file_hashes={}, module="ep_alien")
+    text = src.files["ep_alien.c"]
+    assert f'ep_isa[] = "{comp.isa()}";' in text
+    src.files["ep_alien.c"] = text.replace(f'ep_isa[] = "{comp.isa()}";', 'ep_isa[] = "x86-64-v9";')
+    write(src, tmp_path)
+    compile_variant(tmp_path, "ep_alien", level="")
+    with pytest.raises(ImportError, match="compiled for x86-64-v9, which this CPU does not have"):
+        comp.runtime().Kernel(str(comp.kernel_path(tmp_path, "ep_alien")))
+    monkeypatch.setenv("EPICYCLE_ISA", "avx9000")
+    with pytest.raises(ValueError, match="EPICYCLE_ISA = 'avx9000': must be 'baseline'"):
+        comp.isa()
+    monkeypatch.setenv("EPICYCLE_ISA", "baseline")
+    assert comp.isa() == "" and comp.kernel_cflags() == comp.CFLAGS
+
+
 def test_compile_error_carries_compiler_output(tmp_path):
     src = generate(tiny_system(), model_hash="1" * 64, file_hashes={}, module="ep_broken")
     src.files["ep_broken.c"] = src.files["ep_broken.c"].replace(

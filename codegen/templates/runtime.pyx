@@ -49,6 +49,29 @@ cdef extern from "rk.h":
                       const double *t_out, long n_out, double *y_out, long *n_written,
                       long max_steps) nogil
 
+cdef extern from *:
+    """
+    #include <string.h>
+    /* whether this CPU runs code built for the instruction-set level ("": baseline) */
+    static int ep_cpu_supports(const char *level)
+    {
+        if (level[0] == '\\0') return 1;
+    #if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+        __builtin_cpu_init();
+        if (strcmp(level, "x86-64-v3") == 0) return __builtin_cpu_supports("x86-64-v3") > 0;
+    #endif
+        return 0;
+    }
+    """
+    int ep_cpu_supports(const char *level) nogil
+
+
+def cpu_supports(str level):
+    """Whether this CPU runs kernels built for ``level`` (``""``, the baseline, or
+    ``"x86-64-v3"``), asked of the CPU itself (``__builtin_cpu_supports``)."""
+    return bool(ep_cpu_supports(level.encode()))
+
+
 KERNEL_ABI = 2
 """Version of the symbols a kernel exports (codegen/templates/kernel.c.j2)."""
 
@@ -167,7 +190,8 @@ cdef class Kernel:
     """One model variant's compiled kernel (``<module>_kernel.so``), loaded by path.
 
     Attributes ``N_STATES``, ``N_PARAMS``, ``NNZ``, ``N_OUTPUTS``, ``N_PREPARED``,
-    ``PREPARED_DEPS`` (the entries of ``p`` the prepared values depend on), ``JAC_INDICES`` and
+    ``PREPARED_DEPS`` (the entries of ``p`` the prepared values depend on), ``ISA`` (the
+    instruction-set level it was compiled for, ``""`` for the baseline), ``JAC_INDICES`` and
     ``JAC_INDPTR`` (the CSC pattern of :meth:`jac_values`) and ``CODE_HASH`` come from the
     kernel itself.
     """
@@ -177,7 +201,7 @@ cdef class Kernel:
     cdef void *_handle
     cdef const int *_deps
     cdef readonly Py_ssize_t N_STATES, N_PARAMS, NNZ, N_OUTPUTS, N_PREPARED
-    cdef readonly str CODE_HASH, path
+    cdef readonly str CODE_HASH, ISA, path
     cdef readonly object JAC_INDICES, JAC_INDPTR, PREPARED_DEPS, _JAC_ROWS, _JAC_COLS
     cdef Py_ssize_t _n_deps
     cdef object _q, _dep_vals
@@ -202,6 +226,11 @@ cdef class Kernel:
         self.N_STATES, self.N_PARAMS, self.NNZ, self.N_OUTPUTS = sizes[0], sizes[1], sizes[2], sizes[3]
         self.N_PREPARED, self._n_deps = sizes[4], sizes[5]
         self.CODE_HASH = (<const char*> _symbol(self._handle, "ep_code_hash", path)).decode()
+        self.ISA = (<const char*> _symbol(self._handle, "ep_isa", path)).decode()
+        if not ep_cpu_supports(<const char*> _symbol(self._handle, "ep_isa", path)):
+            raise ImportError(f"{path}: the kernel was compiled for {self.ISA}, which this CPU "
+                              "does not have; rebuild it here with `python codegen/build.py` "
+                              "(EPICYCLE_ISA=baseline builds kernels every x86-64 CPU runs)")
         cdef int *ind = <int*> _symbol(self._handle, "ep_jac_indices", path)
         cdef int *ptr = <int*> _symbol(self._handle, "ep_jac_indptr", path)
         self.JAC_INDICES = np.array([ind[k] for k in range(self.NNZ)], dtype=np.int32)
