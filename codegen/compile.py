@@ -24,9 +24,9 @@ CFLAGS = ["-O3", "-fPIC", "-fno-math-errno", "-std=gnu99"]
 * ``-O3``: results bit-identical to ``-O2``; the compiled dopri5 loop 16 % faster.
 * ``-fno-math-errno`` lets gcc inline sqrt; it changes no result.
 * no ``-march=native``: it enables FMA contraction, which changes results in the last
-  bit (5.8e-16 on the rhs, 3e-4 on a 0.2 s trajectory of this sensitive model) and ties a
-  build to one CPU (a Dask worker on another machine could not load it); the Jacobian
-  would be 25 % faster.
+  bit (3.2e-4 relative on a 0.2 s trajectory of this sensitive model) and ties a build
+  to one CPU.  The kernels' wider instruction set comes from :data:`ISA_FLAGS` instead
+  (x86-64-v3 without contraction: bit-identical), the runtime stays at this baseline.
 * never ``-ffast-math``: ``-ffinite-math-only`` removes the NaN/inf checks the compiled
   integrator stops on, reassociation changes the mesh deflections (sums of large
   rotations that cancel to um, see tests/test_codegen.py random_state), and linking it

@@ -59,8 +59,11 @@ def tiny_system():
 
 def _without_code_hash(text, code_hash):
     """The code hash covers the code generator's own sources (codegen/*.py): it changes
-    with any edit there, so the golden text carries a placeholder."""
-    return text.replace(code_hash, "<code hash>")
+    with any edit there, so the golden text carries a placeholder; so does the kernel's
+    ISA level, which depends on the machine's CPU."""
+    from epicycle.codegen.compile import isa
+    return text.replace(code_hash, "<code hash>").replace(f'ep_isa[] = "{isa()}";',
+                                                          'ep_isa[] = "<isa>";')
 
 
 def test_golden_rendering_of_a_tiny_model():

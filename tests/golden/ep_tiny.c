@@ -98,6 +98,7 @@ void ep_outputs(double t, const double *y, const double *p, const double *q, dou
 const int ep_abi = 2;
 const long ep_sizes[6] = { 8, 7, 18, 9, 16, 5 };
 const char ep_code_hash[] = "<code hash>";
+const char ep_isa[] = "<isa>";   /* instruction-set level it was compiled for ("": baseline) */
 const int ep_jac_indices[18] = { 4, 6, 5, 4, 6, 7, 0, 4, 5, 1, 4, 5, 2, 6, 7, 3, 6, 7 };
 const int ep_jac_indptr[9] = { 0, 2, 3, 5, 6, 9, 12, 15, 18 };
 const int ep_prep_deps[5] = { 0, 1, 2, 3, 6 };
