@@ -23,12 +23,9 @@ from __future__ import annotations
 import json
 import os
 import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
-
-import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -47,22 +44,13 @@ ROUNDS = 3
 
 
 def main():
-    from epicycle.codegen.build import ALL_FAULTS, get_variant
-    from epicycle.codegen.compile import CFLAGS, TEMPLATES
-    from epicycle.model import ModelOptions, build
-    sys.path.insert(0, str(ROOT / "tests"))
-    from test_codegen import random_state, random_values  # seeded helpers of the test suite
+    from seeded import kernel_source, seeded_all_faults
 
-    rng = np.random.default_rng(7)
-    opts = ModelOptions(faults=ALL_FAULTS, mesh="constant")
-    m = get_variant(opts)
-    system = build(opts)
-    v, _ = random_values(system, rng)
-    p = m.pack(v, [])
-    y = random_state(system, rng)
+    from epicycle.codegen.compile import CFLAGS, TEMPLATES
+
+    m, _, _, p, y = seeded_all_faults()
     k = m.module
-    folder = Path(k.path).parent
-    module = Path(k.path).name[: -len("_kernel.so")]
+    folder, module = kernel_source(m)
     src = folder / f"{module}.c"
     cc = os.environ.get("CC", "gcc")
     base = [f for f in CFLAGS if not f.startswith("-O")]

@@ -25,7 +25,6 @@ most of it).
 from __future__ import annotations
 
 import importlib.util
-import sys
 import tempfile
 import time
 import timeit
@@ -106,19 +105,10 @@ def numba_source(name, reps, outs, n_y, n_p):
 
 
 def main():
-    from epicycle.codegen.build import ALL_FAULTS, get_variant
-    from epicycle.model import ModelOptions, build
-    sys.path.insert(0, str(ROOT / "tests"))
-    from test_codegen import random_state, random_values  # seeded helpers of the test suite
+    from seeded import seeded_all_faults
 
-    rng = np.random.default_rng(7)
-    opts = ModelOptions(faults=ALL_FAULTS, mesh="constant")
-    m = get_variant(opts)
-    system = build(opts)
+    m, system, v, p, y = seeded_all_faults()
     d = system.derive()
-    v, tabs = random_values(system, rng)
-    p = m.pack(v, [])
-    y = random_state(system, rng)
     params = list(system.parameters().values())
     assert np.array_equal(p, [v[q.name] for q in params]), "packed parameters are not in order"
     n, n_p = len(d.state), len(params)

@@ -46,15 +46,13 @@ enters the variant's source key and code hash, and the kernel records it
 (``ep_isa``): a Dask worker on a CPU without it computes another key and builds its own,
 and a kernel copied onto such a CPU is refused when it is loaded, never run."""
 
-_V3_CPU_FLAGS = {"avx", "avx2", "bmi1", "bmi2", "f16c", "fma", "abm", "movbe", "xsave",
-                 "cx16", "lahf_lm", "popcnt", "sse4_1", "sse4_2", "ssse3"}
-
-
 def isa() -> str:
     """The instruction-set level kernels are built for on this machine: ``"x86-64-v3"``
-    when this is an x86-64 Linux machine whose CPU has every feature of it (read from
-    /proc/cpuinfo), else ``""`` (the compiler's baseline).  ``EPICYCLE_ISA=baseline``
-    forces the baseline (for a cluster of mixed CPUs sharing one generated folder)."""
+    when this is an x86-64 machine whose CPU has it, else ``""`` (the compiler's
+    baseline).  The CPU is asked by the runtime (``cpu_supports``, gcc's
+    ``__builtin_cpu_supports``), the same test that refuses a kernel at load time, so
+    the level has one definition.  ``EPICYCLE_ISA=baseline`` forces the baseline (for a
+    cluster of mixed CPUs sharing one generated folder); the value is checked first."""
     import platform
     forced = os.environ.get("EPICYCLE_ISA", "")
     if forced not in ("", "baseline", "x86-64-v3"):
@@ -62,16 +60,10 @@ def isa() -> str:
                          "(or unset: chosen from the CPU)")
     if forced == "baseline" or platform.machine().lower() not in ("x86_64", "amd64"):
         return ""
-    try:
-        with open("/proc/cpuinfo") as f:
-            flags = next((ln.split(":", 1)[1].split() for ln in f if ln.startswith("flags")),
-                         [])
-    except OSError:
-        return ""
-    has = _V3_CPU_FLAGS.issubset(flags)
+    has = runtime().cpu_supports("x86-64-v3")
     if forced == "x86-64-v3" and not has:
-        raise ValueError("EPICYCLE_ISA = 'x86-64-v3': this CPU lacks "
-                         + ", ".join(sorted(_V3_CPU_FLAGS - set(flags))))
+        raise ValueError("EPICYCLE_ISA = 'x86-64-v3': this CPU lacks it "
+                         "(__builtin_cpu_supports)")
     return "x86-64-v3" if has else ""
 
 

@@ -132,15 +132,29 @@ int ep_rk_init(ep_rk *s, int method, int n, double t0, const double *y0, const d
     return 0;
 }
 
-/* out = base + h sum_j w[j] k_j over m stages (base NULL: zero), skipping zero weights.
- * One pass over the states, the stages summed in their order for each state: the same
- * operations in the same order as one axpy pass per stage (bit-identical), with a
- * fixed-count inner loop per case so that gcc keeps the sum in registers and
- * vectorises over the states. */
+/* The stages with a nonzero weight among the first m: their scaled weights c = h w[j]
+ * and their rows of k, in stage order; returns how many. */
+static int weighted_stages(int n, double h, const double *w, int m, const double *k,
+                           double *c, const double **kk)
+{
+    int q = 0;
+    for (int j = 0; j < m; j++) {
+        if (w[j] == 0.0) continue;
+        c[q] = h * w[j];
+        kk[q] = k + (size_t)j * n;
+        q++;
+    }
+    return q;
+}
+
+/* out = base + h sum_j w[j] k_j over m stages, skipping zero weights.  One pass over the
+ * states, the stages summed in their order for each state: the same operations in the
+ * same order as one axpy pass per stage (bit-identical), with a fixed-count inner loop
+ * per case so that gcc keeps the sum in registers and vectorises over the states. */
 #define EP_COMBINE_CASE(Q)                                                          \
     case Q:                                                                         \
         for (int i = 0; i < n; i++) {                                               \
-            double acc = base ? base[i] : 0.0;                                      \
+            double acc = base[i];                                                   \
             for (int j = 0; j < Q; j++) acc += c[j] * kk[j][i];                     \
             out[i] = acc;                                                           \
         }                                                                           \
@@ -151,14 +165,7 @@ static void combine(int n, const double *base, double h, const double *w, int m,
 {
     double c[EP_MAX_STAGES + 1];
     const double *kk[EP_MAX_STAGES + 1];
-    int q = 0;
-    for (int j = 0; j < m; j++) {
-        if (w[j] == 0.0) continue;
-        c[q] = h * w[j];
-        kk[q] = k + (size_t)j * n;
-        q++;
-    }
-    switch (q) {
+    switch (weighted_stages(n, h, w, m, k, c, kk)) {
     EP_COMBINE_CASE(1)
     EP_COMBINE_CASE(2)
     EP_COMBINE_CASE(3)
@@ -167,24 +174,18 @@ static void combine(int n, const double *base, double h, const double *w, int m,
     EP_COMBINE_CASE(6)
     EP_COMBINE_CASE(7)
     default:
-        for (int i = 0; i < n; i++) out[i] = base ? base[i] : 0.0;
+        memcpy(out, base, sizeof(double) * n);
     }
 }
 
-/* scaled_norm of the error estimate h sum_j e[j] k_j, in one pass (the estimate of
- * each state summed in stage order, as combine() would store it) */
+/* scaled_norm of the error estimate h sum_j e[j] k_j, in one pass (each state's
+ * estimate summed in stage order from zero, as an axpy pass per stage would store it) */
 static double error_norm(int n, double h, const double *e, int m, const double *k,
                          const double *a, const double *b, double rtol, const double *atol)
 {
     double c[EP_MAX_STAGES + 1];
     const double *kk[EP_MAX_STAGES + 1];
-    int q = 0;
-    for (int j = 0; j < m; j++) {
-        if (e[j] == 0.0) continue;
-        c[q] = h * e[j];
-        kk[q] = k + (size_t)j * n;
-        q++;
-    }
+    const int q = weighted_stages(n, h, e, m, k, c, kk);
     double acc = 0.0;
     for (int i = 0; i < n; i++) {
         double v = 0.0;
