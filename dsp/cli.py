@@ -54,16 +54,20 @@ def fixed_axis_specs(fr: float, bf) -> list:
             FaultSpec("shaft", fr, 0.0, max(int(top / fr), 1), 0, reference=True, slip=False)]
 
 
-def _planetary_kinematics(path, meas, *, gearbox, teeth, bearing, geometry, planets,
+def planetary_kinematics(path, meas, *, gearbox, teeth, bearing, geometry, planets,
                           input_rpm, carrier_rpm):
-    """(frequencies dict, planets, description) of the gearbox being diagnosed."""
+    """(frequencies dict, planets, description, sensor window width in rad) of the gearbox
+    being diagnosed (the width: the scenario's first ``[[sensors]]`` entry, else
+    :data:`epicycle.kinematics.SENSOR_WIDTH`)."""
     from epicycle.kinematics import carrier_speed_for_outer_race, gear_speeds, planetary_frequencies
     if input_rpm is not None and carrier_rpm is not None:
         raise ValueError("give --input-rpm or --carrier-rpm, not both")
     for name, v in (("input-rpm", input_rpm), ("carrier-rpm", carrier_rpm)):
         if v is not None and not (v == v and 0 < v < 1e6):
             raise ValueError(f"--{name} {v!r} must be a positive speed below 1e6 rpm")
+    from epicycle.kinematics import SENSOR_WIDTH
     f_scenario = None
+    width = SENSOR_WIDTH
     if gearbox is not None:
         from epicycle.simulation import scenario as scn
         sc = scn.load(gearbox)
@@ -77,6 +81,8 @@ def _planetary_kinematics(path, meas, *, gearbox, teeth, bearing, geometry, plan
         omega_c = carrier_speed_for_outer_race(sc.data["operating"]["outer_race_speed"], zp, zr)
         f_scenario = omega_c / (2 * 3.141592653589793)
         desc = f"gearbox of {gearbox}"
+        from epicycle.lines import sensor_width
+        width = sensor_width(sc.data)
     else:
         if teeth is None or planets is None:
             raise ValueError("a planetary diagnosis needs --gearbox SCENARIO.toml, or --teeth ZS ZP "
@@ -108,7 +114,7 @@ def _planetary_kinematics(path, meas, *, gearbox, teeth, bearing, geometry, plan
     if f_c is None:
         raise ValueError(f"{path} does not state the speed; give --carrier-rpm or --input-rpm")
     freqs = planetary_frequencies(f_c, zr, zp, d_ball, d_pitch, int(n_balls), alpha, z_sun=zs)
-    return freqs.as_dict(), n_planets, desc
+    return freqs.as_dict(), n_planets, desc, width
 
 
 def _check_args(*, path, fs, rpm, geometry, tolerance, threshold_db, line_db, planets, frame,
@@ -205,14 +211,18 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing="6205", geometry=
         if rpm is not None:
             raise ValueError("--rpm is the shaft speed of a fixed-axis bearing; for a planetary "
                              "gearbox give --carrier-rpm or --input-rpm")
-        freqs, n_planets, machine = _planetary_kinematics(
+        freqs, n_planets, machine, width = planetary_kinematics(
             path, meas, gearbox=gearbox, teeth=teeth, bearing=bearing, geometry=geometry,
             planets=planets, input_rpm=input_rpm, carrier_rpm=carrier_rpm)
         from epicycle.lines import planetary_specs
-        faults = planetary_specs(freqs, n_planets, frame=frame)
+        faults = planetary_specs(freqs, n_planets, frame=frame, sensor_width=width)
         characteristic = {k: freqs[k] for k in ("f_c", "f_o_c", "f_cg_c", "bpfi_c", "bpfo_c",
                                                 "bsf2_c", "f_s_c", "f_mesh")}
         speed = {"carrier_rpm": 60 * freqs["f_c"]}
+        if frame == "fixed":
+            from epicycle.kinematics import window_harmonics
+            speed["transfer_window"] = {"width_rad": width,
+                                        "carrier_harmonics": list(window_harmonics(width))}
     else:
         rpm = resolve(rpm, meas.rpm, "rpm", path)
         d_ball, d_pitch, n_balls = geometry if geometry is not None else _catalogue(bearing)

@@ -21,7 +21,8 @@ class Measurement:
     """One channel of a file, and what the file states about it.
 
     ``frequencies``: the kinematic frequencies an epicycle result file records (its
-    ``frequencies`` attribute, Hz), else None.
+    ``frequencies`` attribute, Hz), else None; ``scenario``: the scenario it records (its
+    ``scenario_toml`` attribute, parsed as TOML data), else None.
     """
 
     signal: np.ndarray
@@ -30,6 +31,7 @@ class Measurement:
     channel: str
     source: str
     frequencies: dict | None = None
+    scenario: dict | None = None
 
 
 def _pick(names, channel, path):
@@ -73,7 +75,7 @@ def read_signal(path, *, channel: str | None = None) -> Measurement:
 
 
 def _read(path: Path, suffix: str, channel) -> Measurement:
-    fs = rpm = freqs = None
+    fs = rpm = freqs = scen = None
     if suffix == ".mat":
         from scipy.io import loadmat
         data = {k: v for k, v in loadmat(path).items() if not k.startswith("__")}
@@ -128,6 +130,12 @@ def _read(path: Path, suffix: str, channel) -> Measurement:
                     freqs = json.loads(fh.attrs["frequencies"])
                 except (TypeError, ValueError):
                     freqs = None
+            if "scenario_toml" in fh.attrs:
+                import tomllib
+                try:
+                    scen = tomllib.loads(fh.attrs["scenario_toml"])
+                except (TypeError, ValueError):
+                    scen = None
             ds = fh[name]
             sig = np.asarray(ds[...], dtype=float)
             fmt = fh.attrs.get("format", "")
@@ -144,7 +152,7 @@ def _read(path: Path, suffix: str, channel) -> Measurement:
                     fs = float(holder.attrs["fs"])
                 if rpm is None and "rpm" in holder.attrs:
                     rpm = float(holder.attrs["rpm"])
-    return Measurement(np.asarray(sig, dtype=float), fs, rpm, name, str(path), freqs)
+    return Measurement(np.asarray(sig, dtype=float), fs, rpm, name, str(path), freqs, scen)
 
 
 def _is_float(text):

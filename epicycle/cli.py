@@ -141,8 +141,8 @@ def make_parser() -> argparse.ArgumentParser:
 def _extensions():
     """Subcommands contributed by later pipeline stages (simulation, dsp, study)."""
     out = []
-    for modname in ("epicycle.simulation.cli", "epicycle.dsp.cli", "epicycle.study.cli",
-                    "epicycle.study.sweep"):
+    for modname in ("epicycle.simulation.cli", "epicycle.dsp.cli", "epicycle.couple",
+                    "epicycle.study.cli", "epicycle.study.sweep"):
         try:
             mod = __import__(modname, fromlist=["register"])
         except ModuleNotFoundError as exc:

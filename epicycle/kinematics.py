@@ -226,3 +226,41 @@ def gear_fault_frequencies(freqs, planets: int) -> dict:
         raise ValueError(f"planets = {planets!r} must be an integer >= 1")
     return {"sun_tooth_c": planets * f["f_s_c"], "planet_tooth_c": f["f_o_c"],
             "ring_tooth_c": planets * f["f_c"]}
+
+
+# ---- the transfer path of a fixed sensor --------------------------------------------------
+
+SENSOR_WIDTH = math.pi
+"""Default angular width of a fixed sensor's transfer-path window, rad (a planet is
+heard over half a revolution of the carrier; ``[[sensors]] width``)."""
+
+WINDOW_DB = 20.0
+"""A carrier harmonic of the window counts when it stands within this many dB of the
+window's mean (its 0th harmonic): at 20 dB its lines are a tenth of the carrier-frame
+line's amplitude, as far as the fixed-frame catalogue and diagnosis families reach."""
+
+
+def transfer_window(delta, width):
+    """Transfer-path weight of a planet ``delta`` rad from a sensor (McFadden & Smith
+    1985): ``cos^2(pi delta / width)`` within ``|delta| <= width / 2``, 0 beyond."""
+    import numpy as np
+    d = np.angle(np.exp(1j * np.asarray(delta, dtype=float)))     # wrapped to (-pi, pi]
+    return np.where(np.abs(d) <= width / 2, np.cos(np.pi * d / width) ** 2, 0.0)
+
+
+def window_harmonics(width: float = SENSOR_WIDTH, within_db: float = WINDOW_DB,
+                     max_order: int = 60) -> tuple:
+    """The carrier harmonics ``m >= 1`` of a sensor's transfer-path window whose Fourier
+    coefficient stands within ``within_db`` of the 0th: a carrier-frame line ``f`` is
+    heard at ``f + m f_c`` for these ``+/- m``.  For the Hann window of width pi: 1, 2,
+    3 (-1.4, -6.0, -15.4 dB; the 4th is zero, the 5th -32 dB)."""
+    import numpy as np
+    if not (isinstance(width, (int, float)) and math.isfinite(width) and 0 < width <= 2 * math.pi):
+        raise ValueError(f"sensor width = {width!r} rad must be in (0, 2 pi]")
+    if not (math.isfinite(within_db) and within_db > 0):
+        raise ValueError(f"within_db = {within_db!r} must be a positive number of dB")
+    n = 1 << 16
+    th = (np.arange(n) / n - 0.5) * 2 * np.pi
+    c = np.abs(np.fft.rfft(transfer_window(th, width)))[:max_order + 1] / n
+    keep = c[1:] >= c[0] * 10 ** (-within_db / 20)
+    return tuple(int(m) for m in np.nonzero(keep)[0] + 1)

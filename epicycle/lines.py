@@ -22,7 +22,8 @@ the rules; :class:`epicycle.model.faults.LineSignature` is what each fault decla
   load zone;
 * the gear mesh adds ``c f_mesh``, and a signal's envelope mixes every line with the
   mesh harmonics (``c f_mesh +/- line``);
-* a fixed-frame signal sees each line shifted by the carrier rotation ``+/- f_c``.
+* a fixed-frame signal sees each line shifted by the carrier rotation ``+/- m f_c``, for
+  the carrier harmonics ``m`` of the sensor's transfer-path window (1-3 for Hann of pi).
 
 Two tiers: **primary** lines are each family's own lines with a few sidebands (what a
 fault-specific reading uses, :func:`Catalogue.family`); **combination** lines add the
@@ -39,7 +40,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from epicycle.kinematics import PlanetaryFrequencies
+from epicycle.kinematics import SENSOR_WIDTH, PlanetaryFrequencies, window_harmonics
 
 SYMBOLS = {"f_c": "f_c", "f_o_c": "f_o^c", "f_cg_c": "f_cg^c", "f_b_c": "f_b^c",
            "bpfi_c": "BPFI^c", "bpfo_c": "BPFO^c", "f_mesh": "f_mesh", "f_s_c": "f_s^c"}
@@ -66,8 +67,11 @@ class Bounds:
         families.
     compliance_mixing : int
         Combination tier: ``BPFI^c`` harmonics ``|a|`` mixed with a fault family's lines.
-    fixed_shifts : int
-        Fixed-frame signals: carrier-rotation shifts ``|m| f_c``.
+    fixed_shifts : int or None
+        Fixed-frame signals: carrier-rotation shifts ``m f_c`` for ``|m| <= fixed_shifts``;
+        None (default): the harmonics of the sensor's transfer-path window that stand
+        within :data:`epicycle.kinematics.WINDOW_DB` of its mean
+        (:func:`epicycle.kinematics.window_harmonics`; 1, 2, 3 for the Hann window of pi).
     """
 
     fmax: float = 1000.0
@@ -76,7 +80,7 @@ class Bounds:
     mesh_order: int = 7
     mixing_sidebands: int = 4
     compliance_mixing: int = 0
-    fixed_shifts: int = 1
+    fixed_shifts: int | None = None
 
     def check(self):
         if not (math.isfinite(self.fmax) and self.fmax > 0):
@@ -84,6 +88,8 @@ class Bounds:
         for name in ("sidebands", "mesh_sidebands", "mesh_order", "mixing_sidebands",
                      "compliance_mixing", "fixed_shifts"):
             v = getattr(self, name)
+            if name == "fixed_shifts" and v is None:
+                continue
             if not (isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= 60):
                 raise ValueError(f"{name} = {v!r} must be an integer in 0..60")
 
@@ -145,6 +151,8 @@ class Family:
     name: str
     description: str
     lines: list = field(default_factory=list)
+    mixing: list = field(default_factory=list)
+    """Its combination-tier lines, including positions first listed by another family."""
 
 
 def _value(freqs: dict, terms) -> float:
@@ -182,14 +190,14 @@ class Catalogue:
     def family(self, name: str, tier: str = "primary") -> list:
         """A family's own (primary) lines, including positions it shares with another
         family (an inner-race fault's lines are the compliance lines); with
-        ``tier="combination"`` also the mixing products first listed under it."""
+        ``tier="combination"`` also its mixing products, shared or not (each at its
+        lowest mixing order in this family)."""
         if name not in self.families:
             raise KeyError(f"no family {name!r} (have {sorted(self.families)})")
         own = list(self.families[name].lines)
         if tier == "combination":
             keys = {round(ln.frequency, 6) for ln in own}
-            own += [ln for ln in self.lines if ln.family == name and ln.tier == "combination"
-                    and round(ln.frequency, 6) not in keys]
+            own += [ln for ln in self.families[name].mixing if round(ln.frequency, 6) not in keys]
         return sorted(own, key=lambda ln: ln.frequency)
 
     def near(self, f: float, tol: float) -> list:
@@ -225,6 +233,15 @@ class Catalogue:
                 "lines": [ln.as_dict() for ln in sorted(lines, key=lambda x: x.frequency)]}
 
 
+def fixed_harmonics(bounds: Bounds, sensor_width: float = SENSOR_WIDTH) -> tuple:
+    """The carrier shifts ``m >= 1`` of a fixed-frame catalogue: ``1..fixed_shifts`` when
+    the bounds set it, else the sensor window's harmonics
+    (:func:`epicycle.kinematics.window_harmonics`)."""
+    if bounds.fixed_shifts is not None:
+        return tuple(range(1, bounds.fixed_shifts + 1))
+    return window_harmonics(sensor_width)
+
+
 def _span(lo, hi):
     return range(lo, hi + 1)
 
@@ -246,7 +263,8 @@ def _simplest(terms, n_balls):
 
 
 def catalogue(freqs: PlanetaryFrequencies | dict, n_balls: int, faults=(), *,
-              frame: str = "carrier", bounds: Bounds | None = None) -> Catalogue:
+              frame: str = "carrier", bounds: Bounds | None = None,
+              sensor_width: float = SENSOR_WIDTH) -> Catalogue:
     """Build the catalogue of a gearbox whose planet bearings carry ``faults``.
 
     Parameters
@@ -260,9 +278,13 @@ def catalogue(freqs: PlanetaryFrequencies | dict, n_balls: int, faults=(), *,
         Frame of the signal: carrier frame (carrier IAS, a carrier-mounted sensor) or
         fixed frame (each line also shifted by ``+/- m f_c``).
     bounds : Bounds, optional
+    sensor_width : float
+        Fixed frame: the width of the sensor's transfer-path window (rad), whose carrier
+        harmonics give the shifts ``m f_c`` (unless ``bounds.fixed_shifts`` is set).
     """
     b = bounds or Bounds()
     b.check()
+    shifts = fixed_harmonics(b, sensor_width) if frame == "fixed" else ()
     if frame not in ("carrier", "fixed"):
         raise ValueError(f"frame = {frame!r} must be 'carrier' or 'fixed'")
     if not (isinstance(n_balls, int) and n_balls >= 1):
@@ -284,7 +306,7 @@ def catalogue(freqs: PlanetaryFrequencies | dict, n_balls: int, faults=(), *,
     fmax = b.fmax
     # the range of a free harmonic index: enough to reach fmax whatever the sidebands,
     # mesh harmonics and frame shifts added to it
-    reach = (fmax + b.mesh_order * gens["f_mesh"] + b.fixed_shifts * gens["f_c"]
+    reach = (fmax + b.mesh_order * gens["f_mesh"] + max(shifts, default=0) * gens["f_c"]
              + max(b.sidebands, b.mixing_sidebands, b.mesh_sidebands)
              * max(gens["f_o_c"], gens["f_cg_c"], gens["bpfi_c"]))
 
@@ -293,6 +315,7 @@ def catalogue(freqs: PlanetaryFrequencies | dict, n_balls: int, faults=(), *,
 
     found: dict = {}
     owned: dict = {}      # family -> {key: Line}: a family's primary lines, shared or not
+    mixed: dict = {}      # family -> {key: Line}: its combination lines, shared or not
 
     def add(terms, family, tier, order):
         terms = tuple((g, int(c)) for g, c in terms if c)
@@ -311,10 +334,9 @@ def catalogue(freqs: PlanetaryFrequencies | dict, n_balls: int, faults=(), *,
         old = found.get(key)
         if old is None or (new.tier == "primary", -new.order) > (old.tier == "primary", -old.order):
             found[key] = new
-        if tier == "primary":
-            mine = owned.setdefault(family, {})
-            if key not in mine or order < mine[key].order:
-                mine[key] = new
+        mine = (owned if tier == "primary" else mixed).setdefault(family, {})
+        if key not in mine or order < mine[key].order:
+            mine[key] = new
 
     families = {}
     # ---- healthy gearbox: the mesh and the bearings' varying compliance ---------------
@@ -351,19 +373,23 @@ def catalogue(freqs: PlanetaryFrequencies | dict, n_balls: int, faults=(), *,
         families[name] = Family(name, desc)
         for terms, order in own:
             add(terms, name, "primary", order)
-        for terms, order in _fault_mixing(sig, gens, n_balls, b, free):
+        for terms, order in _fault_mixing(sig, gens, n_balls, b, free, max(shifts, default=0)):
             for a in _span(-b.compliance_mixing, b.compliance_mixing):
                 for c in _span(-b.mesh_order, b.mesh_order):
                     add(tuple(terms) + (("bpfi_c", a), ("f_mesh", c)), name, "combination",
                         order + abs(a) + abs(c))
     if frame == "fixed":
         for ln in list(found.values()):
-            for m in _span(-b.fixed_shifts, b.fixed_shifts):
-                if m:
-                    add(ln.terms + (("f_c", m),), ln.family, ln.tier, ln.order + abs(m))
+            for m in shifts:
+                for sign in (1, -1):
+                    add(ln.terms + (("f_c", sign * m),), ln.family, ln.tier, ln.order + m)
     lines = sorted(found.values(), key=lambda ln: (ln.tier != "primary", ln.order, ln.frequency))
     for name, mine in owned.items():
         families[name].lines = sorted(mine.values(), key=lambda ln: ln.frequency)
+    for name, mine in mixed.items():
+        prim = owned.get(name, {})
+        families[name].mixing = sorted((ln for k, ln in mine.items() if k not in prim),
+                                       key=lambda ln: ln.frequency)
     return Catalogue(lines, families, gens, frame, b)
 
 
@@ -407,7 +433,8 @@ def _fault_family(sig, gens, n_balls, b, free):
                    if 2 * k * gens["f_b_c"] <= b.fmax + S * gens[cage] for l in _span(-S, S)]
         else:
             N = sig.spin_step
-            desc = (f"ball waviness of even order {N}: m {N} f_b^c + l {csym}"
+            desc = (f"ball waviness whose even harmonic {N} survives the two contacts: "
+                    f"m {N} f_b^c + l {csym}"
                     + (f", and the ball's size (Pi_0): l {csym}" if sig.size_term else ""))
             out = [((("f_b_c", m * N), (cage, l)), m - 1 + abs(l)) for m in _span(1, max(S, 1))
                    for l in _span(-S, S)]
@@ -419,17 +446,18 @@ def _fault_family(sig, gens, n_balls, b, free):
     return desc, out
 
 
-def _fault_mixing(sig, gens, n_balls, b, free):
+def _fault_mixing(sig, gens, n_balls, b, free, max_shift=0):
     """Combination-tier skeleton of one fault (before mesh and compliance mixing)."""
     L = b.mixing_sidebands
-    reach = b.fmax + b.mesh_order * gens["f_mesh"] + b.fixed_shifts * gens["f_c"]
+    reach = b.fmax + b.mesh_order * gens["f_mesh"] + max_shift * gens["f_c"]
 
     def around(value):  # BPFI^c harmonics that bring `value` back within reach
         lo = int(math.floor((value - reach) / gens["bpfi_c"])) - 1
         return _span(lo, int(math.ceil((value + reach) / gens["bpfi_c"])) + 1)
 
     if sig.location == "inner":
-        return []          # its positions are the compliance lines, already mixed
+        # its positions are the compliance lines, mixed with the mesh as they are
+        return [((("bpfi_c", k),), 0) for k in free("bpfi_c", 1)]
     if sig.location == "outer":
         if sig.pattern == "spall":
             return [((("bpfo_c", k), ("f_o_c", l)), abs(l)) for k in free("bpfo_c")
@@ -483,7 +511,7 @@ def aliases(freqs: PlanetaryFrequencies | dict, fs: float, *, fmax: float = 1000
 
 
 def planetary_specs(freqs: PlanetaryFrequencies | dict, n_planets: int, *, frame: str = "carrier",
-                    harmonics: int = 4):
+                    harmonics: int = 4, sensor_width: float = SENSOR_WIDTH):
     """The fault families a diagnosis of a planetary gearbox searches, as
     :class:`epicycle.dsp.bands.FaultSpec` (docs/lines.md; the same kinematics as the
     simulator and the catalogue).
@@ -509,7 +537,10 @@ def planetary_specs(freqs: PlanetaryFrequencies | dict, n_planets: int, *, frame
         raise ValueError(f"frame = {frame!r} must be 'carrier' or 'fixed'")
     if not (isinstance(n_planets, int) and n_planets >= 1):
         raise ValueError(f"planets = {n_planets!r} must be an integer >= 1")
-    fixed = ((fr["f_c"], 1, False),) if frame == "fixed" else ()
+    # the sensor's transfer-path window spreads every line to +/- m f_c for its carrier
+    # harmonics within WINDOW_DB (1-3 for the Hann window of pi)
+    fixed = ((fr["f_c"], max(window_harmonics(sensor_width), default=0), False),) \
+        if frame == "fixed" else ()
     from epicycle.kinematics import gear_fault_frequencies
     gear = gear_fault_frequencies(fr, n_planets)   # one source of the tooth-fault rates
     K = harmonics
@@ -550,12 +581,13 @@ def planetary_specs(freqs: PlanetaryFrequencies | dict, n_planets: int, *, frame
     return specs
 
 
-def fault_signatures(faults, n_balls: int):
+def fault_signatures(faults, n_balls: int, *, harmonics: int = 1):
     """``[(name, signature)]`` of the scenario's faults (``[[faults]]`` tables; each
     kind's signature comes from the registry, model/features.py: a
     :class:`~epicycle.model.faults.LineSignature` for a bearing fault, a
     :class:`~epicycle.model.gear_faults.GearLineSignature` for a tooth fault, named
-    ``<gear>_tooth_crack``).  A kind without a line signature is refused by name."""
+    ``<gear>_tooth_crack``).  ``harmonics``: the model's waviness harmonics (``[model]
+    harmonics``).  A kind without a line signature is refused by name."""
     from epicycle.model import features
     out = []
     for f in faults:
@@ -563,7 +595,10 @@ def fault_signatures(faults, n_balls: int):
         if not hasattr(kind, "line_signature"):
             raise ValueError(f"fault kind {f['kind']!r} declares no line signature: the "
                              "catalogue cannot place its lines")
-        sig = kind.line_signature(f, n_balls)
+        import inspect
+        takes = "harmonics" in inspect.signature(kind.line_signature).parameters
+        sig = (kind.line_signature(f, n_balls, harmonics=harmonics) if takes
+               else kind.line_signature(f, n_balls))
         name = f"{sig.gear}_{f['kind']}" if getattr(sig, "location", "") == "gear" else f["kind"]
         out.append((name, sig))
     return out
@@ -576,8 +611,17 @@ def scenario_catalogue(sc, *, frame: str = "carrier", bounds: Bounds | None = No
     from epicycle.simulation import scenario as scn
     from epicycle.simulation.run import frequencies
     geo = scn.geometry(sc.data["bearing"])
-    sigs = fault_signatures(sc.data.get("faults", []), geo.n_balls) if faults else []
-    return catalogue(frequencies(sc), geo.n_balls, sigs, frame=frame, bounds=bounds)
+    sigs = fault_signatures(sc.data.get("faults", []), geo.n_balls,
+                            harmonics=sc.data["model"].get("harmonics", 1)) if faults else []
+    return catalogue(frequencies(sc), geo.n_balls, sigs, frame=frame, bounds=bounds,
+                     sensor_width=sensor_width(sc.data))
+
+
+def sensor_width(data: dict) -> float:
+    """The transfer-path window width (rad) of a scenario's fixed sensor: its first
+    ``[[sensors]]`` entry's ``width``, else :data:`epicycle.kinematics.SENSOR_WIDTH`."""
+    sensors = data.get("sensors") or [{}]
+    return float(sensors[0].get("width", SENSOR_WIDTH))
 
 
 def merge(*cats: Catalogue) -> Catalogue:

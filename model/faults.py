@@ -101,9 +101,11 @@ class Fault:
         """Numeric validation; ``geometry`` has ``d_ball``, ``d_pitch`` (m)."""
 
     @classmethod
-    def line_signature(cls, location: str, params: dict, n_balls: int) -> LineSignature:
+    def line_signature(cls, location: str, params: dict, n_balls: int,
+                       harmonics: int = 1) -> LineSignature:
         """The fault's :class:`LineSignature` from its scenario values (``order``,
-        ``amp0``, ``balls``: the set of faulty balls for a ball fault)."""
+        ``amp0``, ``balls``: the set of faulty balls for a ball fault) and the model's
+        waviness ``harmonics``."""
         raise NotImplementedError  # pragma: no cover - abstract
 
 
@@ -150,16 +152,17 @@ class Waviness(Fault):
         return self.mask[j] * (self.amp0 + self._series(theta_b) + self._series(theta_b + sp.pi))
 
     @classmethod
-    def line_signature(cls, location, params, n_balls):
+    def line_signature(cls, location, params, n_balls, harmonics=1):
         order = int(params["order"])
         if location == "inner":
             return LineSignature("inner", True, 0, 0, "waviness")
         if location == "outer":
             return LineSignature("outer", True, order, 0, "waviness")
         balls = params.get("balls", (1,))
-        # eq. 22: the two contact points half a spin apart cancel every odd order
-        return LineSignature("ball", len(set(balls)) == n_balls, 0,
-                             order if order % 2 == 0 else 0, "waviness",
+        # eq. 22: the two contact points half a spin apart cancel every harmonic l N that
+        # is odd; an odd order keeps its even harmonics (2N, ...) when the model has them
+        step = order if order % 2 == 0 else (2 * order if harmonics >= 2 else 0)
+        return LineSignature("ball", len(set(balls)) == n_balls, 0, step, "waviness",
                              size_term=params.get("amp0", 0.0) > 0 or order % 2 == 1)
 
     def check_values(self, values, geometry):
@@ -211,7 +214,7 @@ class LocalSpall(Fault):
                                             + prof(theta_b - self.start - sp.pi))
 
     @classmethod
-    def line_signature(cls, location, params, n_balls):
+    def line_signature(cls, location, params, n_balls, harmonics=1):
         if location == "inner":
             return LineSignature("inner", True, 0, 0, "spall")
         if location == "outer":
@@ -328,12 +331,13 @@ class _BearingKind(FeatureKind):
         chosen = values["ball"] if values else 0
         return {f"mask{j}": 1.0 if j == chosen else 0.0 for j in range(1, options.balls + 1)}
 
-    def line_signature(self, values: dict, n_balls: int) -> LineSignature:
-        """The fault's :class:`LineSignature` from its scenario values."""
+    def line_signature(self, values: dict, n_balls: int, harmonics: int = 1) -> LineSignature:
+        """The fault's :class:`LineSignature` from its scenario values and the model's
+        waviness ``harmonics``."""
         params = dict(values)
         if "ball" in params:
             params.setdefault("balls", (params["ball"],))
-        return self.term.line_signature(self.location, params, n_balls)
+        return self.term.line_signature(self.location, params, n_balls, harmonics)
 
 
 class _WavinessKind(_BearingKind):

@@ -30,15 +30,12 @@ import h5py
 import numpy as np
 
 from epicycle.files import array_checksum, verify_checksums
+from epicycle.kinematics import SENSOR_WIDTH, transfer_window
 
 FORMAT = "epicycle-result-2"
 
 
-def hann_window(delta, width):
-    """Transfer-path weight of a planet ``delta`` rad from a sensor (McFadden & Smith
-    1985): ``cos^2(pi delta / width)`` within ``|delta| <= width / 2``, 0 beyond."""
-    d = np.angle(np.exp(1j * np.asarray(delta, dtype=float)))     # wrapped to (-pi, pi]
-    return np.where(np.abs(d) <= width / 2, np.cos(np.pi * d / width) ** 2, 0.0)
+hann_window = transfer_window   # one definition, shared with the line catalogue
 
 
 def planet_forces(model, col, p):
@@ -100,7 +97,7 @@ def sensor_signals(model, col, ys, p, sensors, static=None):
     m_spr = pv.get("m_spr", 1.0)
     out = {}
     for sen in sensors:
-        angle, width = float(sen["angle"]), float(sen.get("width", np.pi))
+        angle, width = float(sen["angle"]), float(sen.get("width", SENSOR_WIDTH))
         mass = float(sen.get("mass", pv["m_r"]))
         n = np.array([np.cos(angle), np.sin(angle)])
         acc = np.zeros(len(th_c))

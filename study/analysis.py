@@ -21,9 +21,8 @@ of the scenario's own faults (:mod:`epicycle.lines`):
 * a fault's **fault-specific lines**: primary lines of its family that hold a line in
   the single-fault signal (> 5 x floor, +/- 1 bin) and are at least
   :data:`SPECIFIC_DB` above the same position in the healthy signal;
-* coherence (paper sec. 4.3) between a combined fault and each of its single faults is
-  read at that single fault's fault-specific lines and, beside it, at the positions the
-  paper's text names (:func:`paper_positions`).  Nothing is tuned to agree with the paper.
+* the coupling of a combined case with its single faults is measured in
+  :mod:`epicycle.study.coupling` (line evidence, measures, controls, verdicts).
 """
 
 from __future__ import annotations
@@ -36,7 +35,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from epicycle.dsp import benchmark, fault_impact
+from epicycle.dsp import benchmark
 from epicycle.dsp.bands import FaultSpec
 from epicycle.dsp.peaks import largest_peaks, line_spectrum, strong_lines
 from epicycle.lines import Bounds, catalogue, fault_signatures
@@ -108,7 +107,8 @@ def read_result(path) -> dict:
         scen = tomllib.loads(fh.attrs["scenario_toml"])
     from epicycle.simulation.scenario import geometry
     return {"x": x - x.mean(), "fs": fs, "frequencies": freqs,
-            "faults": scen.get("faults", []), "n_balls": geometry(scen["bearing"]).n_balls}
+            "faults": scen.get("faults", []), "n_balls": geometry(scen["bearing"]).n_balls,
+            "harmonics": scen.get("model", {}).get("harmonics", 1)}
 
 
 def analyse_scenario(path, sid: str, pipeline: str = STUDY_PIPELINE, reference=None,
@@ -122,7 +122,8 @@ def analyse_scenario(path, sid: str, pipeline: str = STUDY_PIPELINE, reference=N
     else:
         res = benchmark(r["x"], fs=r["fs"], **steps)
     spec = line_spectrum(res.envelope, fs=r["fs"])
-    cat = catalogue(r["frequencies"], r["n_balls"], fault_signatures(r["faults"], r["n_balls"]),
+    cat = catalogue(r["frequencies"], r["n_balls"], fault_signatures(r["faults"], r["n_balls"],
+                                                                      harmonics=r["harmonics"]),
                     bounds=bounds)
     strongest = [float(v) for v in largest_peaks(spec, 5)]
     return ScenarioAnalysis(sid, r["fs"], res, r["frequencies"], r["faults"], r["n_balls"],
@@ -230,27 +231,17 @@ def paper_positions(sa: ScenarioAnalysis) -> list:
     return [c for _, _, c in spec.lines()]
 
 
-# ---- coherence -------------------------------------------------------------------------
+# ---- the envelope of the study's pipeline ----------------------------------------------
 
-def impact(combined: ScenarioAnalysis, singles: dict, positions: dict):
-    """Fault-impact ranking of a combined case against its single faults.
-
-    ``singles``: ``{name: ScenarioAnalysis}``; ``positions``: ``{name: [Hz]}`` read for each.
-    """
-    sig = {name: sa.envelope for name, sa in singles.items()}
-    pos = {name: [p for p in positions[name] if 0 < p < 0.45 * combined.fs] for name in singles}
-    seg, ov = segments(combined.envelope.size)
-    return fault_impact(combined.envelope, sig, pos, fs=combined.fs, nperseg=seg, noverlap=ov)
-
-
-def agreement(sid: str, order: list) -> str:
-    """'agrees' / 'disagrees' with the paper's dominant fault, or '-' if none stated."""
-    want = PAPER_DOMINANT.get(sid)
-    if want is None or not order:
-        return "-"
-    if len(want) == 1:
-        return "agrees" if order[0] == want[0] else "disagrees"
-    return "agrees" if set(order[:len(want)]) == set(want) else "disagrees"
+def envelope(x, fs: float, pipeline: str = STUDY_PIPELINE):
+    """The envelope the study analyses, of a raw IAS record (a pipeline without linear
+    prediction: the coupling readings add noise and cut records, so they cannot use a
+    filter fitted on another record)."""
+    steps = dict(PIPELINES[pipeline])
+    if steps["lp"]:
+        raise ValueError(f"pipeline {pipeline!r} fits its linear prediction on the healthy "
+                         "record; the coupling readings need one without")
+    return benchmark(x, fs=fs, **steps).envelope
 
 
 def save_json(path: Path, data) -> Path:

@@ -55,7 +55,7 @@ def check_run_args(args) -> None:
 def cmd_study(args) -> int:
     from .report import write_report
     from .runner import run_study
-    from .scenarios import build_scenarios
+    from .scenarios import build_realisations, build_scenarios
 
     t0 = time.perf_counter()
     for name in ("duration", "run_in"):
@@ -64,17 +64,20 @@ def cmd_study(args) -> int:
             raise ValueError(f"--{name.replace('_', '-')} {v!r} must be a finite number of seconds >= 0")
     check_run_args(args)
     scen = build_scenarios(full=args.full, duration=args.duration, run_in=args.run_in)
-    check_resolution(scen)
+    real = [] if args.no_realisations else build_realisations(duration=args.duration,
+                                                              run_in=args.run_in)
+    check_resolution(scen + real)
     out = Path(args.output)
     results = out / "results"
-    manifest = run_study(scen, results, workers=args.workers, scheduler=args.scheduler,
+    manifest = run_study(scen + real, results, workers=args.workers, scheduler=args.scheduler,
                          progress=not args.quiet)
     t_sim = time.perf_counter() - t0
     failed = {k: v for k, v in manifest.items() if v["status"] != "complete"}
     descs = [d for d, _ in scen]
     t1 = time.perf_counter()
-    path = write_report(descs, results, out / "report", scenario_data=True, timings={
-        "scenarios": f"{len(scen)} ({len(failed)} failed)",
+    path = write_report(descs, results, out / "report", scenario_data=True,
+                        real_descs=[d for d, _ in real], timings={
+        "scenarios": f"{len(scen)} + {len(real)} realisations ({len(failed)} failed)",
         "workers": args.scheduler or f"LocalCluster, {args.workers} processes",
         "build + simulation wall time": f"{t_sim:.1f} s"})
     print(f"study: {len(scen) - len(failed)}/{len(scen)} scenarios complete in {t_sim:.1f} s; "
@@ -91,7 +94,11 @@ def register(sub):
     p.add_argument("--workers", type=int, default=2, help="LocalCluster worker processes")
     p.add_argument("--scheduler", help="address of an existing Dask scheduler")
     p.add_argument("-o", "--output", default=".", help="output folder (results/ and report/)")
-    p.add_argument("--duration", type=float, help="recorded seconds (default: the scenario's 2 s)")
+    p.add_argument("--duration", type=float,
+                   help="recorded seconds (default 8 s: study.scenarios.STUDY_DURATION)")
+    p.add_argument("--no-realisations", action="store_true",
+                   help="skip the realisation sets (the coupling readings then come from the "
+                        "study's own records only)")
     p.add_argument("--run-in", type=float, help="run-in seconds (default: the scenario's)")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=cmd_study)

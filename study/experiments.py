@@ -10,7 +10,7 @@
     The frame speed: ``Omega`` = the carrier's own speed (the paper's, the default) or a
     constant nominal speed (Lin & Parker).  The study's 24 scenarios are run both ways
     and compared on the study's own measures: the level of every single fault's
-    fault-specific lines, the line accounting and the two rankings.
+    fault-specific lines, the line accounting and the coupling orders.
 
 ``python -m epicycle.study.experiments diagnosis [-o DIR] [--speed W --load T]``
     The loop closed with the simulator (docs/results.md): every case of
@@ -116,9 +116,14 @@ def omega(out: Path, workers: int = 2) -> dict:
         run_study(scen, res_dir, workers=workers, progress=False)
         res[mode] = {"dir": res_dir, "wall_s": time.perf_counter() - t0,
                      "sa": an.analyse_all({d["id"]: res_dir / f"{d['id']}.h5" for d in descs})}
-    from .report import line_sets, rankings
+    from .coupling import VERDICT_MEASURE, study_couplings
+    from .report import line_sets
     acc = {m: line_sets(descs, res[m]["sa"]) for m in res}
-    rk = {m: rankings(descs, res[m]["sa"], acc[m][1]) for m in res}
+    fs = res["state"]["sa"]["healthy"].fs
+    rk = {m: study_couplings(descs, res[m]["sa"], {d["id"]: res[m]["dir"] / f"{d['id']}.h5"
+                                                   for d in descs},
+                             envelope=lambda x: an.envelope(x, fs), controls=False)[0]
+          for m in res}
     rows = {}
     for d in descs:
         if d["group"] not in ("distributed", "localized"):
@@ -135,9 +140,9 @@ def omega(out: Path, workers: int = 2) -> dict:
                      "ias_rms_ratio": float(np.std(xn) / np.std(xs)),
                      "explained": [acc[m][0][sid]["explained"] for m in ("state", "nominal")],
                      "strong": [acc[m][0][sid]["strong"] for m in ("state", "nominal")]}
-    ranks = {r["case"]: {"state": r["ranking"], "nominal": q["ranking"],
-                         "paper_positions_state": r["ranking_paper_positions"],
-                         "paper_positions_nominal": q["ranking_paper_positions"]}
+    ranks = {r["case"]: {"state": r["measures"][VERDICT_MEASURE]["order"],
+                         "nominal": q["measures"][VERDICT_MEASURE]["order"],
+                         "verdict_state": r["verdict"], "verdict_nominal": q["verdict"]}
              for r, q in zip(rk["state"], rk["nominal"])}
     md = ["# Omega = carrier speed (state) against Omega = nominal", "",
           "`python -m epicycle.study.experiments omega`: the study's 24 scenarios run with the "
@@ -152,12 +157,11 @@ def omega(out: Path, workers: int = 2) -> dict:
         md.append(f"| {sid} | {r['lines_read']} | {r['median_db']:+.2f} | {r['max_abs_db']:.2f} | "
                   f"{r['ias_rms_ratio']:.4f} | {r['strong'][0]} / {r['strong'][1]} | "
                   f"{r['explained'][0]} / {r['explained'][1]} |")
-    md += ["", "| case | ranking (state) | ranking (nominal) | at the paper's positions "
-           "(state) | (nominal) |", "|---|---|---|---|---|"]
+    md += ["", f"| case | {VERDICT_MEASURE} order (state) | (nominal) | verdict (state) | "
+           "(nominal) |", "|---|---|---|---|---|"]
     for case, r in ranks.items():
         md.append(f"| {case} | {' > '.join(r['state'])} | {' > '.join(r['nominal'])} | "
-                  f"{' > '.join(r['paper_positions_state'])} | "
-                  f"{' > '.join(r['paper_positions_nominal'])} |")
+                  f"{r['verdict_state']} | {r['verdict_nominal']} |")
     same = sum(r["state"] == r["nominal"] for r in ranks.values())
     md += ["", f"Rankings unchanged in {same} of {len(ranks)} combined cases.", ""]
     data = {"singles": rows, "rankings": ranks}

@@ -1,19 +1,22 @@
 """The study report: Markdown with PNG figures mirroring the paper's Figs. 4-16, the line
-accounting and both rankings.
+accounting, the line evidence and the coupling measures with their controls.
 
 ``report/index.md``: the model and its parameters; the recording; Fig. 4 (the paper's
 pipeline, linear prediction fitted on the healthy record, on the inner-race waviness of
 order 14); Figs. 5-8 (envelope spectra of the single faults with their fault-specific
-lines and the paper's positions); the line accounting of every single-fault scenario;
-Figs. 9-16 (each combined case: its spectrum and the coherence with each single fault
-at that fault's lines); the fault-impact ranking at the fault-specific lines and, beside
-it, at the paper's positions, each against the paper's statements; the pipeline
-comparison; the physical checks; with ``--full`` the 7 x 7 matrix of Fig. 17.
+lines and the paper's positions); the line accounting and the line evidence (against
+null catalogues) of every single-fault scenario; Figs. 9-16 (each combined case: its
+spectrum and the coherence with each single fault at that fault's unique lines); the
+coupling measures over the realisations with their verdicts against the paper and the
+controls; the pipeline comparison; the physical checks; with ``--full`` the 7 x 7
+matrix of Fig. 17.
 
 ``report/lines.json``: ``{scenario_id: {"read", "holding", "strong", "explained",
-"unexplained_hz", ...}}`` for every single-fault scenario
-(:func:`epicycle.study.analysis.accounting`); ``report/ranking.json``: one entry per
-combined case with both rankings and the lines read.
+"unexplained_hz", ..., "evidence"}}`` for every single-fault scenario
+(:func:`epicycle.study.analysis.accounting`, :func:`epicycle.study.coupling.line_evidence`);
+``report/ranking.json``: one entry per combined case with its ``verdict``, its
+``measures`` and every reading; ``report/controls.json``: the positive and negative
+controls (:func:`epicycle.study.coupling.study_couplings`).
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ import numpy as np  # noqa: E402
 from epicycle.dsp.plots import plot_coherence, plot_line_spectrum, plot_pipeline  # noqa: E402
 
 from . import analysis as an  # noqa: E402
+from . import coupling as cp  # noqa: E402
 
 FMAX_PLOT = 600.0
 TARGET_HOLDING, TARGET_EXPLAINED = 0.9, 0.95
@@ -48,67 +52,29 @@ def _paths(descs, results_dir):
             if (results_dir / f"{d['id']}.h5").exists()}
 
 
-def singles_of(d) -> dict:
-    """``{name: single scenario id}`` of a combined case (names: locations, or ``d-``/``l-``
-    prefixed locations for the distributed x localized cases)."""
-    if d["group"] == "distributed x localized":
-        names = [f"d-{x}" for x in d["distributed"]] + [f"l-{x}" for x in d["localized"]]
-    else:
-        names = list(d["locations"])
-    return dict(zip(names, d["singles"]))
-
-
-def line_sets(descs, sa) -> tuple[dict, dict]:
+def line_sets(descs, sa, *, evidence: bool = False) -> tuple[dict, dict]:
     """``(accounting, specific)``: the lines.json entries and the fault-specific positions
-    ``{single id: [Hz]}`` of every single-fault scenario present."""
+    ``{single id: [Hz]}`` of every single-fault scenario present; with ``evidence`` each
+    entry also carries its line evidence against the null catalogues
+    (:func:`epicycle.study.coupling.line_evidence`)."""
     acc, specific = {}, {}
     healthy = sa.get("healthy")
     if healthy is None:
         return acc, specific
-    for d in descs:
-        if d["group"] in SINGLE_GROUPS and d["id"] in sa:
-            acc[d["id"]] = an.accounting(sa[d["id"]], healthy)
-            specific[d["id"]] = acc[d["id"]]["lines_hz"]
+    singles = [d for d in descs if d["group"] in SINGLE_GROUPS and d["id"] in sa]
+    for d in singles:
+        acc[d["id"]] = an.accounting(sa[d["id"]], healthy)
+        specific[d["id"]] = acc[d["id"]]["lines_hz"]
+        if evidence:
+            others = [sa[o["id"]].faults for o in singles if o["id"] != d["id"]]
+            acc[d["id"]]["evidence"] = cp.line_evidence(sa[d["id"]], healthy,
+                                                        others + cp.tooth_cracks(), an.BOUNDS)
     return acc, specific
 
 
-def rankings(descs, sa, specific) -> list:
-    """One record per combined case present: both rankings, counts and the lines read."""
-    rows = []
-    for d in descs:
-        if d["group"] not in ("combined distributed", "combined localized",
-                              "distributed x localized") or d["id"] not in sa:
-            continue
-        names = singles_of(d)
-        if not all(s in sa and s in specific for s in names.values()):
-            continue
-        singles = {n: sa[s] for n, s in names.items()}
-        rk = an.impact(sa[d["id"]], singles, {n: specific[s] for n, s in names.items()})
-        rkp = an.impact(sa[d["id"]], singles,
-                        {n: an.paper_positions(sa[s]) for n, s in names.items()})
-        rows.append({
-            "case": d["id"], "group": d["group"], "ranking": rk.order,
-            "agreement": an.agreement(d["id"], rk.order),
-            "ranking_paper_positions": rkp.order,
-            "agreement_paper_positions": an.agreement(d["id"], rkp.order),
-            "paper": an.PAPER_DOMINANT.get(d["id"]),
-            "lines": {n: {"single": s, "lines_hz": specific[s]} for n, s in names.items()},
-            "counts": {r.name: {"above_0.85": r.above[0.85], "above_0.65": r.above[0.65],
-                                "read": int(len(r.values)), "mean": round(r.mean, 3)}
-                       for r in rk.readings},
-            "counts_paper_positions": {r.name: {"above_0.85": r.above[0.85],
-                                                "above_0.65": r.above[0.65],
-                                                "read": int(len(r.values)),
-                                                "mean": round(r.mean, 3)}
-                                       for r in rkp.readings},
-            "_impact": rk})
-    return rows
-
-
 def pipeline_summary(descs, sa) -> dict:
-    """Line accounting and ranking agreement of one pipeline's analysis."""
-    acc, specific = line_sets(descs, sa)
-    rows = rankings([d for d in descs if d["group"] != "distributed x localized"], sa, specific)
+    """Line accounting of one pipeline's analysis."""
+    acc, _ = line_sets(descs, sa)
     worst = min((a["explained"] / a["strong"] for a in acc.values() if a["strong"]), default=0.0)
     return {
         "strong": sum(a["strong"] for a in acc.values()),
@@ -121,16 +87,19 @@ def pipeline_summary(descs, sa) -> dict:
         "read": sum(a["read"] for a in acc.values()),
         "candidates": sum(a["candidates"] for a in acc.values()),
         "candidates_holding": sum(a["candidates_holding"] for a in acc.values()),
-        "agree": sum(r["agreement"] == "agrees" for r in rows),
-        "agree_paper_positions": sum(r["agreement_paper_positions"] == "agrees" for r in rows),
-        "cases": len(rows),
     }
 
 
 def write_report(descs, results_dir, report_dir, *, timings=None, scenario_data=None,
-                 compare_pipelines: bool = True) -> Path:
+                 compare_pipelines: bool = True, real_descs=(), controls: bool = True,
+                 evidence: bool = True) -> Path:
     """Analyse every result in ``results_dir``; write ``report_dir/index.md``,
-    ``lines.json`` and ``ranking.json``."""
+    ``lines.json``, ``ranking.json`` and ``controls.json``.
+
+    ``real_descs``: the realisation sets' descriptions
+    (:func:`epicycle.study.scenarios.describe_realisations`); every complete set present
+    adds its readings to the coupling measures; ``evidence`` and ``controls`` switch the
+    line evidence and the controls off (tests)."""
     results_dir, report_dir = Path(results_dir), Path(report_dir)
     figs = report_dir / "figures"
     figs.mkdir(parents=True, exist_ok=True)
@@ -139,8 +108,11 @@ def write_report(descs, results_dir, report_dir, *, timings=None, scenario_data=
     if not paths:
         raise FileNotFoundError(f"no study results in {results_dir}")
     sa = an.analyse_all(paths, an.STUDY_PIPELINE)
-    acc, specific = line_sets(descs, sa)
-    rows = rankings(descs, sa, specific)
+    acc, specific = line_sets(descs, sa, evidence=evidence)
+    fs = next(iter(sa.values())).fs
+    rows, ctl = cp.study_couplings(descs, sa, {**paths, **_paths(real_descs, results_dir)},
+                                   real_descs, envelope=lambda x: an.envelope(x, fs),
+                                   controls=controls)
     summaries = {an.STUDY_PIPELINE: pipeline_summary(descs, sa)}
     if compare_pipelines:
         for name in an.PIPELINES:
@@ -159,8 +131,9 @@ def write_report(descs, results_dir, report_dir, *, timings=None, scenario_data=
     md += _fig4(sa, paths, figs)
     md += _single_figures(descs, sa, acc, figs)
     md += _accounting_section(descs, acc)
+    md += _evidence_section(descs, acc)
     md += _combined_figures(descs, sa, rows, figs)
-    md += _ranking_section(rows)
+    md += _ranking_section(rows, ctl)
     md += _pipeline_section(summaries)
     mix = [r for r in rows if r["group"] == "distributed x localized"]
     if mix:
@@ -177,6 +150,8 @@ def write_report(descs, results_dir, report_dir, *, timings=None, scenario_data=
     an.save_json(report_dir / "lines.json", acc)
     an.save_json(report_dir / "ranking.json",
                  [{k: v for k, v in r.items() if not k.startswith("_")} for r in rows])
+    if ctl:
+        an.save_json(report_dir / "controls.json", ctl)
     return path
 
 
@@ -304,6 +279,7 @@ def _accounting_section(descs, acc):
 
 
 def _combined_figures(descs, sa, rows, figs):
+    from epicycle.dsp.coherence import msc, read_positions
     md = []
     by_case = {r["case"]: r for r in rows}
     n_fig = 9
@@ -314,57 +290,116 @@ def _combined_figures(descs, sa, rows, figs):
             r = by_case[d["id"]]
             s = sa[d["id"]]
             name = f"fig{n_fig:02d}_{d['id']}_spectrum.png"
-            marks = {f"{n} lines": v["lines_hz"] for n, v in r["lines"].items()}
+            marks = {f"{n} unique lines": v["unique_lines_hz"] for n, v in r["lines"].items()}
             plot_line_spectrum(s.spectrum.frequencies, s.spectrum.amplitude, marks,
                                floor=s.spectrum.floor, fmax=FMAX_PLOT, fmin=2.0,
                                title=f"{d['id']}: envelope spectrum", path=figs / name,
                                unit="envelope amplitude")
             md += [f"## Fig. {n_fig}: {group}, {' + '.join(d['locations'])}", "",
-                   _img(name, f"{d['id']}: envelope spectrum with each single fault's "
-                              "fault-specific lines")]
-            for rd in r["_impact"].readings:
-                cname = f"fig{n_fig:02d}_{d['id']}_coh_{rd.name}.png"
-                plot_coherence(r["_impact"].coherences[rd.name], rd, fmax=FMAX_PLOT,
-                               title=f"{d['id']}: coherence with the single {rd.name} fault",
+                   _img(name, f"{d['id']}: envelope spectrum with each single fault's unique "
+                              "lines (its fault-only lines at its positions, away from the "
+                              "others')")]
+            n = s.envelope.size
+            seg = 1 << int(np.floor(np.log2(max(n / 4, 8))))
+            for fault, v in r["lines"].items():
+                res = msc(s.envelope, sa[v["single"]].envelope, fs=s.fs, nperseg=seg,
+                          noverlap=seg // 2)
+                rd = read_positions(res, v["unique_lines_hz"], name=fault, tolerance_bins=0)
+                cname = f"fig{n_fig:02d}_{d['id']}_coh_{fault}.png"
+                plot_coherence(res, rd, fmax=FMAX_PLOT,
+                               title=f"{d['id']}: coherence with the single {fault} fault",
                                path=figs / cname)
-                md.append(_img(cname, f"coherence with the {rd.name} fault at its fault-specific "
-                                      f"lines: {rd.above[0.85]} > 0.85, {rd.above[0.65]} > 0.65 "
-                                      f"of {len(rd.values)}"))
+                ret = r["measures"]["retention"]["base"]["scores"].get(fault, 0.0)
+                md.append(_img(cname, f"coherence with the {fault} fault at its unique lines: "
+                                      f"{rd.above[0.85]} > 0.85, {rd.above[0.65]} > 0.65 of "
+                                      f"{len(rd.values)}; retention {ret:.2f}"))
             n_fig += 1
     return md
 
 
-def _counts(c):
-    return "; ".join(f"{k}: {v['above_0.85']}/{v['above_0.65']}/{v['read']} (mean {v['mean']:.2f})"
-                     for k, v in c.items())
+def _evidence_section(descs, acc):
+    md = ["## Line evidence of the single faults", "",
+          "Fault-only lines: strong lines of the single-fault record that the healthy record "
+          f"does not hold (>= {cp.dc.FAULT_ONLY_DB:g} dB below).  Statistic: the "
+          "amplitude-weighted fraction of them within one bin of the fault's catalogue "
+          f"positions (primary tier and mixing order <= {cp.MIX_ORDER}).  Nulls: the same "
+          "positions shifted by +/- 1-5 Hz (0.05 Hz steps), the kinematics perturbed by "
+          f"+/- {cp.PERTURB:.0%} (outer race, cage, spin; those that move the family's "
+          "primary lines), and the families of other fault kinds; p = (1 + #null >= "
+          "statistic) / (1 + nulls).  Shifted: the count fraction a shifted catalogue "
+          "explains (mean and worst offset).", "",
+          "| scenario | fault-only lines | explained | statistic | nulls: mean / q95 / max (which) "
+          "| p | shifted: mean / max (offset) | coverage |", "|---|---|---|---|---|---|---|---|"]
+    for d in descs:
+        e = acc.get(d["id"], {}).get("evidence")
+        if e is None:
+            continue
+        n, sh = e["null"], e["shifted_count_fraction"]
+        md.append(f"| {d['id']} | {e['fault_only_lines']} | {e['explained']} | "
+                  f"{e['statistic']:.3f} | {n['mean']:.3f} / {n['q95']:.3f} / {n['max']:.3f} "
+                  f"({n['max_name']}) | {e['p_value']:.4f} | {sh['mean']:.3f} / {sh['max']:.3f} "
+                  f"({sh['max_name']}) | {e['coverage']:.3f} |")
+    md.append("")
+    return md
 
 
-def _ranking_section(rows):
+def _ranking_section(rows, ctl):
     main = [r for r in rows if r["group"] != "distributed x localized"]
-    md = ["## Fault-impact ranking against the paper", "",
-          "Counts are lines above 0.85 / above 0.65 / lines read; faults are ranked by the "
-          "share of their lines above 0.85, then above 0.65, then by mean coherence "
-          "(`epicycle.dsp.coherence.fault_impact`).  Left: at each single fault's "
-          "fault-specific lines (the lines that fault puts into its own signal); right: at "
-          "the positions the paper's text names, most of which hold no line (see the line "
-          "accounting).", "",
-          "| case | paper: dominant | at fault-specific lines | agreement | counts | at the "
-          "paper's positions | agreement | counts |", "|---|---|---|---|---|---|---|---|"]
+    if not main:
+        return []
+    sets = sorted({s for r in main for s in r["sets"]})
+    md = ["## Coupling as a measurement: measures, controls, verdicts", "",
+          "Each single fault is read at its *unique lines* (its fault-only lines at its "
+          "positions, at least 4 bins from every other single fault's fault-only lines).  "
+          "`retention`: the least-squares factor of the combined spectrum on the single "
+          "spectrum over those lines (1: the single fault's signature is all there); "
+          "`coherence`: the paper's, mean magnitude-squared coherence of the combined and "
+          "single envelopes at them.  A reading's p-value is the larger of the order's "
+          "bootstrap p (first vs second fault) and the positions' line evidence against "
+          "shifted positions (`epicycle.dsp.coupling`).  Readings: realisation sets "
+          f"{', '.join(sets)} (cage phase, spall positions, waviness phases; operating points "
+          f"A/B/C), each with noise seeds {list(cp.NOISE_SEEDS)} at {cp.NOISE_SNR_DB:g} dB SNR "
+          f"and durations {list(cp.DURATIONS)} of the record.  Verdict (by "
+          f"`{cp.VERDICT_MEASURE}`): the same first fault in >= {cp.STABILITY:.0%} of the "
+          "readings and median p < 0.05, else inconclusive.", "",
+          "| case | paper: dominant | measure | order (median score [2.5-97.5 % over readings]) "
+          "| first fault: share of readings | median p | significant readings | verdict |",
+          "|---|---|---|---|---|---|---|---|"]
     for r in main:
-        md.append(f"| {r['case']} | {' = '.join(r['paper'] or ['-'])} | {' > '.join(r['ranking'])} "
-                  f"| {r['agreement']} | {_counts(r['counts'])} | "
-                  f"{' > '.join(r['ranking_paper_positions'])} | {r['agreement_paper_positions']} "
-                  f"| {_counts(r['counts_paper_positions'])} |")
-    n1 = sum(r["agreement"] == "agrees" for r in main)
-    n2 = sum(r["agreement_paper_positions"] == "agrees" for r in main)
-    wins = {}
+        for m, v in r["measures"].items():
+            if not v.get("readings"):
+                md.append(f"| {r['case']} | {' = '.join(r['paper'] or ['-'])} | {m} | - | - | - "
+                          f"| - | {v['verdict']} |")
+                continue
+            order = " > ".join(f"{f} {v['scores'][f]:.2f} [{v['interval'][f][0]:.2f}-"
+                               f"{v['interval'][f][1]:.2f}]" for f in v["order"])
+            md.append(f"| {r['case']} | {' = '.join(r['paper'] or ['-'])} | {m} | {order} | "
+                      f"{v['top']} {v['stability']:.0%} of {v['readings']} | {v['p_value']:.3g} "
+                      f"| {v['significant_share']:.0%} | **{v['verdict']}** |")
+    counts = {}
     for r in main:
-        if r["ranking"]:
-            wins[r["ranking"][0]] = wins.get(r["ranking"][0], 0) + 1
-    md += ["", f"At the fault-specific lines {n1} of {len(main)} combined cases agree with the "
-               f"paper's dominant fault; at the paper's positions {n2} of {len(main)}.  Dominant "
-               f"fault counts at the fault-specific lines: {wins} (paper: outer > inner > ball "
-               "for both families).  Written to `ranking.json`.", ""]
+        counts[r["verdict"]] = counts.get(r["verdict"], 0) + 1
+    md += ["", f"Verdicts ({cp.VERDICT_MEASURE}): "
+           + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())) + f" of {len(main)}.  "
+           "Every reading is in `ranking.json`.", ""]
+    if ctl:
+        summ = ctl["summary"]
+        md += ["### Controls", "",
+               "Negative: the positions of every single fault shifted by +/- "
+               f"{', '.join(f'{x:g}' for x in cp.CONTROL_SHIFTS)} Hz and {cp.N_RANDOM} random "
+               "position sets, on each combined case (noise-free, whole record).  Positive: "
+               "mixtures `x_h + (x_A - x_h) + w (x_B - x_h)` of two single-fault records of "
+               f"one family, w in {list(cp.WEIGHTS)}; recovered when A ranks first "
+               "significantly at w <= 0.3 and B at w >= 3; crossover: the w at which B's "
+               "score reaches A's (log-interpolated).", "",
+               "| measure | negative: significant readings | positive: pairs recovered | "
+               "crossover range | pairs without a crossover |", "|---|---|---|---|---|"]
+        for m, v in summ.items():
+            cr = v["crossover_range"]
+            md.append(f"| {m} | {v['negative_significant']} of {v['negative_readings']} | "
+                      f"{v['positive_recovered']} of {v['positive_pairs']} | "
+                      f"{f'{cr[0]:.2f}-{cr[1]:.2f}' if cr else '-'} | {v['crossover_missing']} |")
+        md += ["", "Per pair and offset: `controls.json`.", ""]
     return md
 
 
@@ -376,14 +411,12 @@ def _pipeline_section(summaries):
           f"and correlation.  The study reports with `{an.STUDY_PIPELINE}` "
           "(docs/lines.md gives the reason).", "",
           "| pipeline | strong lines | explained | of them primary | worst explained/strong | "
-          f"singles >= {TARGET_EXPLAINED} | fault-specific read | candidates holding | "
-          "agrees with paper (fault-specific / paper's positions) |",
-          "|---|---|---|---|---|---|---|---|---|"]
+          f"singles >= {TARGET_EXPLAINED} | fault-specific read | candidates holding |",
+          "|---|---|---|---|---|---|---|---|"]
     for name, s in summaries.items():
         md.append(f"| {name} | {s['strong']} | {s['explained']} | {s['explained_primary']} | "
                   f"{s['worst_explained']:.2f} | {s['meets_explained']} of {s['singles']} | "
-                  f"{s['read']} | {s['candidates_holding']} of {s['candidates']} | "
-                  f"{s['agree']} / {s['agree_paper_positions']} of {s['cases']} |")
+                  f"{s['read']} | {s['candidates_holding']} of {s['candidates']} |")
     md.append("")
     return md
 
@@ -423,11 +456,11 @@ def _coupling_matrix(mix, figs):
     for r in mix:
         dpart, lpart = r["case"].split("-")[1:3]
         i, j = tags.index(dpart[2:]), tags.index(lpart[2:])
-        if not r["ranking"]:
+        base = r["measures"][cp.VERDICT_MEASURE]["base"]
+        if not base["order"]:
             continue
-        dom[i, j] = r["ranking"][0]
-        c = r["counts"][r["ranking"][0]]
-        score[i, j] = c["above_0.65"] / max(c["read"], 1)
+        dom[i, j] = base["order"][0] + ("" if base["significant"] else "?")
+        score[i, j] = base["scores"][base["order"][0]] / max(sum(base["scores"].values()), 1e-300)
     fig, ax = plt.subplots(figsize=(7.5, 6.5), constrained_layout=True)
     im = ax.imshow(score, cmap="viridis", vmin=0, vmax=1)
     for i in range(7):
@@ -439,7 +472,7 @@ def _coupling_matrix(mix, figs):
     ax.set_xlabel("localized faults (spalls)")
     ax.set_ylabel("distributed faults (waviness)")
     ax.set_title("dominant single fault of each distributed x localized combination")
-    fig.colorbar(im, label="fraction of its fault-specific lines with coherence > 0.65")
+    fig.colorbar(im, label=f"share of the first fault's {cp.VERDICT_MEASURE} (? = not significant)")
     fig.savefig(figs / "fig17_coupling_matrix.png", dpi=120)
     plt.close(fig)
     counts = {}
@@ -447,7 +480,8 @@ def _coupling_matrix(mix, figs):
         if v:
             counts[v] = counts.get(v, 0) + 1
     return ["## Fig. 17: the 49 distributed x localized combinations", "",
-            _img("fig17_coupling_matrix.png", "Dominant single fault (d- distributed, l- "
-                                              "localized) of each combination, read at the "
-                                              "fault-specific lines"),
+            _img("fig17_coupling_matrix.png", "First single fault (d- distributed, l- "
+                                              f"localized) of each combination by "
+                                              f"{cp.VERDICT_MEASURE}, one noise-free reading "
+                                              "(no realisations: not a verdict)"),
             f"Dominant fault counts: {counts}.", ""]

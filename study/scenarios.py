@@ -22,6 +22,9 @@ from __future__ import annotations
 
 from itertools import combinations
 
+import numpy as np
+
+from epicycle.model import features
 from epicycle.simulation import scenario as scn
 
 LOCATIONS = ("inner", "outer", "ball")
@@ -99,12 +102,106 @@ def describe(full: bool = False) -> list[dict]:
     return out
 
 
+STUDY_DURATION = 8.0
+"""Seconds recorded per study scenario: 0.125 Hz bins, so that the Blackman-Harris main
+lobe (+/- 4 bins, +/- 0.5 Hz) separates the clusters of lines 0.49-0.58 Hz apart
+(``3 f_o^c - BPFO^c`` and its kin, docs/lines.md section 2)."""
+
+OPERATING_POINTS = {
+    "A": {"outer_race_speed": 70.0, "load_torque": 120.0},
+    "B": {"outer_race_speed": 50.0, "load_torque": 80.0},
+    "C": {"outer_race_speed": 90.0, "load_torque": 160.0},
+}
+"""The realisations' operating points: A the default (paper sec. 5), B the diagnosis
+loop's, C faster and more loaded."""
+
+REALISATIONS = {"A": 3, "B": 1, "C": 1}
+"""Simulated realisations per operating point (each analysed with 2 noise seeds and 2
+durations, study/coupling.py): 5 realisations x 2 seeds = 10 readings of each
+segmentation; the A0 set is the study's own records."""
+
+REALISATION_IDS = ("healthy", "dist-inner-o20", "dist-outer-o20", "dist-ball-o20", "loc-inner",
+                   "loc-outer", "loc-ball")
+"""The single-fault and healthy scenarios every realisation set repeats beside the
+combined cases."""
+
+
+def realisation_values(set_id: str) -> dict:
+    """The drawn values of one realisation set (``"A0"``: the study's own, undrawn):
+    ``cage0``, the spalls' ``start`` and the waviness ``phase`` (rad).  The inner spall
+    stays in the load zone (3 pi/2 +/- 0.15 rad; elsewhere a stationary defect gives no
+    signal), the outer race and ball spalls anywhere."""
+    import zlib
+    if set_id == "A0":
+        return {}
+    rng = np.random.default_rng(zlib.crc32(set_id.encode()))
+    two_pi = 2 * np.pi
+    return {"cage0": float(rng.uniform(0, two_pi)),
+            "start": {"inner": float(SPALL["inner"]["start"] + rng.uniform(-0.15, 0.15)),
+                      "outer": float(rng.uniform(0, two_pi)), "ball": float(rng.uniform(0, two_pi))},
+            "phase": {loc: float(rng.uniform(0, two_pi)) for loc in LOCATIONS}}
+
+
+def describe_realisations(realisations: dict | None = None) -> list[dict]:
+    """The realisation sets' scenarios: for every set (operating point and index, except
+    ``A0``, the study's own records) the healthy case, the six single faults the combined
+    cases are compared with, and the eight combined cases; ids ``<id>--<set>``."""
+    base = [d for d in describe() if d["id"] in REALISATION_IDS or d["group"] in
+            ("combined distributed", "combined localized")]
+    out = []
+    for op, n in (REALISATIONS if realisations is None else realisations).items():
+        if op not in OPERATING_POINTS:
+            raise ValueError(f"realisations: operating point {op!r} is not one of "
+                             f"{sorted(OPERATING_POINTS)}")
+        for r in range(n):
+            set_id = f"{op}{r}"
+            if set_id == "A0":
+                continue
+            v = realisation_values(set_id)
+            for d in base:
+                faults = []
+                for f in d["faults"]:
+                    f = dict(f)
+                    kind = features.get(f["kind"])
+                    if kind.pattern == "spall":
+                        f["start"] = v["start"][kind.location]
+                    else:
+                        f["phase"] = v["phase"][kind.location]
+                    faults.append(f)
+                out.append({**d, "id": f"{d['id']}--{set_id}", "base_id": d["id"],
+                            "set": set_id, "faults": faults, "cage0": v["cage0"],
+                            "operating": OPERATING_POINTS[op],
+                            "singles": [f"{s}--{set_id}" for s in d["singles"]]})
+    return out
+
+
+def singles_of(d) -> dict:
+    """``{name: single scenario id}`` of a combined case (names: locations, or ``d-``/``l-``
+    prefixed locations for the distributed x localized cases)."""
+    if d["group"] == "distributed x localized":
+        names = [f"d-{x}" for x in d["distributed"]] + [f"l-{x}" for x in d["localized"]]
+    else:
+        names = list(d["locations"])
+    return dict(zip(names, d["singles"]))
+
+
+def build_realisations(realisations: dict | None = None, *, duration: float | None = None,
+                       run_in: float | None = None) -> list[tuple[dict, scn.Scenario]]:
+    """``[(description, Scenario)]`` of :func:`describe_realisations`."""
+    return _build(describe_realisations(realisations), duration, run_in)
+
+
 def build_scenarios(full: bool = False, *, duration: float | None = None,
                     run_in: float | None = None) -> list[tuple[dict, scn.Scenario]]:
-    """``[(description, Scenario)]``, every scenario merged over ``scenarios/default.toml``."""
+    """``[(description, Scenario)]``, every scenario merged over ``scenarios/default.toml``
+    (recorded for :data:`STUDY_DURATION` unless ``duration`` says otherwise)."""
+    return _build(describe(full), duration, run_in)
+
+
+def _build(descs, duration, run_in):
     out = []
-    for d in describe(full):
-        sim = {}
+    for d in descs:
+        sim = {"duration": STUDY_DURATION}
         if duration is not None:
             sim["duration"] = duration
         if run_in is not None:
@@ -115,9 +212,12 @@ def build_scenarios(full: bool = False, *, duration: float | None = None,
                 # and no housing body (the paper's gearbox stands on rigid ground; with
                 # the housing the same IAS lines appear, but some amplitudes change by up
                 # to 2x, so the study would no longer be the paper's system)
-                "model": {"variant": "all-faults", "housing": False}, "faults": d["faults"]}
-        if sim:
-            data["simulation"] = sim
+                "model": {"variant": "all-faults", "housing": False}, "faults": d["faults"],
+                "simulation": sim}
+        if "operating" in d:
+            data["operating"] = dict(d["operating"])
+        if "cage0" in d:
+            data["bearing"] = {"cage0": d["cage0"]}
         out.append((d, scn.from_dict(data, f"study:{d['id']}")))
     return out
 

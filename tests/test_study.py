@@ -107,9 +107,12 @@ SINGLES = [d["id"] for d in describe() if d["group"] in ("distributed", "localiz
 
 @pytest.fixture(scope="module")
 def single_runs(tmp_path_factory):
-    """The healthy case and the 15 single faults, as the study runs them (2 s records)."""
+    """The healthy case, the 15 single faults and one combined case (lcomb-io), as the
+    study runs them but recorded for 2 s (the study records 8 s; the line-accounting
+    targets below were set on 2 s records)."""
     from epicycle.study import runner
-    scen = [x for x in build_scenarios() if x[0]["id"] in SINGLES + ["healthy"]]
+    scen = [x for x in build_scenarios(duration=2.0)
+            if x[0]["id"] in SINGLES + ["healthy", "lcomb-io"]]
     out = tmp_path_factory.mktemp("singles")
     runner.run_study(scen, out, workers=2, progress=False)
     from epicycle.study.analysis import analyse_all
@@ -152,7 +155,7 @@ def test_lines_json_is_recomputed_from_the_result_files(single_runs, tmp_path):
     from epicycle.study.report import write_report
     out, _ = single_runs
     descs = [d for d in describe() if d["id"] in SINGLES + ["healthy"]]
-    write_report(descs, out, tmp_path / "report", compare_pipelines=False)
+    write_report(descs, out, tmp_path / "report", compare_pipelines=False, evidence=False)
     lines = json.loads((tmp_path / "report" / "lines.json").read_text())
     assert sorted(lines) == sorted(SINGLES)
     fresh = an.analyse_all({d["id"]: out / f"{d['id']}.h5" for d in descs})
