@@ -20,6 +20,13 @@
     0 dB SNR, and diagnosed by ``epicycle diagnose --gearbox`` against the healthy
     record: what is marked present, per case and channel.
 
+``python -m epicycle.study.experiments shifts [-o DIR] [--results DIR]``
+    The negative control of the coupling measures over every offset of +/- 1-5 Hz in
+    0.1 Hz steps (the study's report reads 12 of them): the study's records (simulated
+    into ``DIR/shifts-results`` unless ``--results`` names a study's ``results/``), every
+    combined case, every single fault's positions shifted, both measures; how many
+    readings are significant, and which.
+
 Each writes ``DIR/<name>.md`` (a Markdown table) and ``DIR/<name>.json``.
 """
 
@@ -235,6 +242,49 @@ def diagnosis(out: Path, workers: int = 2, operating: dict | None = None,
     return rows
 
 
+def shifts(out: Path, workers: int = 2, results: Path | None = None) -> dict:
+    """The coupling measures at positions shifted by every offset of +/- 1-5 Hz."""
+    from .coupling import COMBINED, case_coupling, evidence_positions, family_name
+    from .scenarios import singles_of
+    descs = [d for d in describe() if d["group"] in ("healthy", "distributed", "localized")
+             or d["group"] in COMBINED]
+    if results is None:
+        results = out / "shifts-results"
+        run_study([x for x in build_scenarios() if x[0]["id"] in {d["id"] for d in descs}],
+                  results, workers=workers, progress=False)
+    sa = an.analyse_all({d["id"]: Path(results) / f"{d['id']}.h5" for d in descs
+                         if (Path(results) / f"{d['id']}.h5").exists()})
+    offsets = [round(s * d, 1) for d in np.arange(1.0, 5.0001, 0.1) for s in (1, -1)]
+    rows, sig = {}, {}
+    for d in descs:
+        if d["group"] not in COMBINED or d["id"] not in sa:
+            continue
+        names = singles_of(d)
+        pos = {n: evidence_positions(sa[s].catalogue, family_name(sa[s].faults, sa[s].n_balls))
+               for n, s in names.items()}
+        env = {n: sa[s].envelope for n, s in names.items()}
+        rows[d["id"]] = {}
+        for off in offsets:
+            res = case_coupling(sa[d["id"]].envelope, env, sa["healthy"].envelope,
+                                {n: p + off for n, p in pos.items()}, sa["healthy"].fs)
+            rows[d["id"]][off] = {m: round(r.p_value, 5) for m, r in res.measures.items()}
+            for m, r in res.measures.items():
+                if r.significant:
+                    sig.setdefault(m, []).append(f"{d['id']} {off:+.1f} Hz")
+    n = sum(len(v) for v in rows.values())
+    md = ["# The coupling measures at shifted positions", "",
+          f"`python -m epicycle.study.experiments shifts`: {len(rows)} combined cases x "
+          f"{len(offsets)} offsets (+/- 1-5 Hz, 0.1 Hz steps) = {n} readings per measure, "
+          "noise-free whole records.", "", "| measure | significant readings | which |",
+          "|---|---|---|"]
+    for m in ("retention", "coherence"):
+        md.append(f"| {m} | {len(sig.get(m, []))} of {n} | {', '.join(sig.get(m, [])) or '-'} |")
+    md.append("")
+    data = {"offsets_hz": offsets, "p_values": rows, "significant": sig}
+    _write(out, "shifts", md, data)
+    return data
+
+
 def _write(out, name, md, data):
     out.mkdir(parents=True, exist_ok=True)
     (out / f"{name}.md").write_text("\n".join(md) + "\n")
@@ -246,7 +296,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m epicycle.study.experiments",
                                  description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("experiment", choices=["regulation", "omega", "diagnosis"])
+    ap.add_argument("experiment", choices=["regulation", "omega", "diagnosis", "shifts"])
+    ap.add_argument("--results", help="shifts: a study's results/ folder to read")
     ap.add_argument("-o", "--output", default="experiments", help="output folder")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--speed", type=float, default=LOOP_OPERATING["outer_race_speed"],
@@ -265,6 +316,9 @@ def main(argv=None) -> int:
         except ValueError as exc:   # a scenario error names the parameter and the rule
             print(f"experiments: error: {exc}", file=sys.stderr)
             return 2
+        return 0
+    if args.experiment == "shifts":
+        shifts(out, workers=args.workers, results=Path(args.results) if args.results else None)
         return 0
     {"regulation": regulation, "omega": omega}[args.experiment](out, workers=args.workers)
     return 0
