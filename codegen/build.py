@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
 import os
 import shutil
 import sys
@@ -24,7 +23,13 @@ from pathlib import Path
 
 import numpy as np
 
-from epicycle.codegen.cache import StaleModuleError, file_hashes, generated_dir, variant_hash
+from epicycle.codegen.cache import (
+    StaleModuleError,
+    file_hashes,
+    generated_dir,
+    read_meta,
+    variant_hash,
+)
 from epicycle.model import features
 from epicycle.model.planetary import ModelOptions
 
@@ -171,7 +176,7 @@ def get_variant(options: ModelOptions | None = None, *, rebuild: bool = True, us
     module = attached_module(key, root)
     if module and kernel_path(root / module, module).exists() \
             and (root / module / "meta.json").exists():
-        meta = json.loads((root / module / "meta.json").read_text())
+        meta = read_meta(root / module)
         return CompiledModel(_load(root / module, module, progress), meta, root / module)
     if not rebuild:
         raise StaleModuleError(f"no up-to-date build of variant {options.tag} "
@@ -181,7 +186,7 @@ def get_variant(options: ModelOptions | None = None, *, rebuild: bool = True, us
         # another process (a Dask worker, a parallel test) may have built it meanwhile
         module = attached_module(key, root)
         if module and kernel_path(root / module, module).exists():
-            meta = json.loads((root / module / "meta.json").read_text())
+            meta = read_meta(root / module)
             return CompiledModel(_load(root / module, module, progress), meta, root / module)
         return _build(options, key, hashes, root, use_cse, verbose, progress)
 
@@ -218,12 +223,12 @@ def _build(options, key, hashes, root, use_cse, verbose, progress) -> CompiledMo
     folder = root / module
     so = kernel_path(folder, module)
     if so.exists() and (folder / "meta.json").exists() \
-            and json.loads((folder / "meta.json").read_text()).get("code_hash") == src.meta["code_hash"]:
+            and read_meta(folder).get("code_hash") == src.meta["code_hash"]:
         attach(key, module, folder, src.meta, hashes)   # same code: no recompilation
         timings["total"] = time.perf_counter() - t_start
         _say(progress, f"variant {options.tag}: derived code unchanged, {module} reused "
              f"(not recompiled; {timings['total']:.1f} s)")
-        meta = json.loads((folder / "meta.json").read_text())
+        meta = read_meta(folder)
         return CompiledModel(_load(folder, module, progress), meta, folder, timings)
     _say(progress, f"variant {options.tag}: derived in {time.perf_counter() - t_start:.1f} s; "
          f"compiling {module} (a few seconds) ...")
@@ -241,7 +246,7 @@ def _build(options, key, hashes, root, use_cse, verbose, progress) -> CompiledMo
     timings["total"] = time.perf_counter() - t_start
     size = sum((folder / f).stat().st_size for f in src.files)
     timings["generated source bytes"] = size
-    meta = json.loads((folder / "meta.json").read_text())
+    meta = read_meta(folder)
     _say(progress and not verbose, f"variant {options.tag}: built {module} in "
          f"{timings['total']:.1f} s")
     if verbose:

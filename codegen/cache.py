@@ -106,7 +106,7 @@ def attach(key: str, module: str, folder: Path, meta: dict | None = None,
     while the code did not); it replaces the folder's meta.json, keeping its build
     timings and every source key attached before."""
     path = folder / "meta.json"
-    old = json.loads(path.read_text())
+    old = read_meta(folder)
     new = dict(meta or old)
     new["source_keys"] = sorted(set(old.get("source_keys", [])) | {key})
     new["file_hashes"] = hashes if hashes is not None else new.get("file_hashes", {})
@@ -118,11 +118,31 @@ def attach(key: str, module: str, folder: Path, meta: dict | None = None,
 
 
 def generated_dir() -> Path:
-    """Where variants are built: ``$EPICYCLE_GENERATED_DIR`` or the repo's ``generated/``."""
+    """Where variants are built: ``$EPICYCLE_GENERATED_DIR`` (a folder, created when
+    missing; empty means unset) or the repo's ``generated/``."""
     env = os.environ.get("EPICYCLE_GENERATED_DIR")
     if env:
-        return Path(env)
+        path = Path(env)
+        if path.exists() and not path.is_dir():
+            raise ValueError(f"EPICYCLE_GENERATED_DIR={env!r} is a file, not a folder: name a "
+                             "folder for the compiled variants (it is created), or unset it")
+        return path
     return _ROOT / "generated"
+
+
+def read_meta(folder) -> dict:
+    """A generated folder's ``meta.json``; a damaged one is named, with the way out."""
+    path = Path(folder) / "meta.json"
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"{path}: not readable ({type(exc).__name__}: "
+                         f"{' '.join(str(exc).split())}); delete the folder {Path(folder).name} and "
+                         "rebuild with `python codegen/build.py`") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: not a variant's metadata; delete the folder and rebuild with "
+                         "`python codegen/build.py`")
+    return data
 
 
 def check_fresh(module_name: str, module_file: str, compiled_hash: str) -> None:
@@ -135,7 +155,7 @@ def check_fresh(module_name: str, module_file: str, compiled_hash: str) -> None:
     folder = Path(module_file).resolve().parent
     meta_path = folder / "meta.json"
     try:
-        meta = json.loads(meta_path.read_text())
+        meta = read_meta(folder)
     except (OSError, ValueError) as exc:
         raise StaleModuleError(f"{module_name}: cannot read {meta_path} ({exc}); "
                                f"run `{REBUILD_COMMAND}`") from None

@@ -23,11 +23,13 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
+from typing import NamedTuple
 
 from epicycle.kinematics import CATALOGUE, bearing_frequencies
 
 from .bands import DETECTION_DB, LINE_DB, FaultSpec, assess_faults
 from .io import read_signal, resolve
+from .peaks import check_resolution
 from .pipeline import benchmark
 
 BEARINGS = CATALOGUE  # (ball diameter, pitch diameter, balls), shared with the model
@@ -54,11 +56,22 @@ def fixed_axis_specs(fr: float, bf) -> list:
             FaultSpec("shaft", fr, 0.0, max(int(top / fr), 1), 0, reference=True, slip=False)]
 
 
+class PlanetaryMachine(NamedTuple):
+    """The planetary gearbox being diagnosed: its kinematic frequencies (Hz), planets,
+    description, the fixed sensor's window width (rad: the scenario's first
+    ``[[sensors]]`` entry, else :data:`epicycle.kinematics.SENSOR_WIDTH`) and the planet
+    bearing's balls."""
+
+    frequencies: dict
+    planets: int
+    description: str
+    sensor_width: float
+    n_balls: int
+
+
 def planetary_kinematics(path, meas, *, gearbox, teeth, bearing, geometry, planets,
-                          input_rpm, carrier_rpm):
-    """(frequencies dict, planets, description, sensor window width in rad) of the gearbox
-    being diagnosed (the width: the scenario's first ``[[sensors]]`` entry, else
-    :data:`epicycle.kinematics.SENSOR_WIDTH`)."""
+                         input_rpm, carrier_rpm) -> PlanetaryMachine:
+    """The :class:`PlanetaryMachine` of the arguments and the record ``meas``."""
     from epicycle.kinematics import carrier_speed_for_outer_race, gear_speeds, planetary_frequencies
     if input_rpm is not None and carrier_rpm is not None:
         raise ValueError("give --input-rpm or --carrier-rpm, not both")
@@ -78,23 +91,34 @@ def planetary_kinematics(path, meas, *, gearbox, teeth, bearing, geometry, plane
         n_planets = sc.data["model"].get("planets", 3)
         if planets is not None and planets != n_planets:
             raise ValueError(f"--planets {planets} contradicts {gearbox} (planets = {n_planets})")
+        stated = sc.data["bearing"].get("catalogue")
+        if bearing is not None and bearing != stated:
+            raise ValueError(f"--bearing {bearing} contradicts {gearbox} (bearing.catalogue = "
+                             f"{stated!r}); drop --bearing or give the gearbox's")
+        rec = getattr(meas, "scenario", None)   # an epicycle result states its gearbox
+        if rec:
+            for sec, k in (("gearbox", "z_sun"), ("gearbox", "z_planet"), ("gearbox", "z_ring"),
+                           ("bearing", "catalogue"), ("model", "planets")):
+                a, b = rec.get(sec, {}).get(k), sc.data.get(sec, {}).get(k)
+                if sec == "model" and a is None:
+                    a = 3
+                if a is not None and a != b:
+                    raise ValueError(f"{path} was recorded on a gearbox with {sec}.{k} = {a!r}; "
+                                     f"--gearbox {gearbox} says {b!r}")
         omega_c = carrier_speed_for_outer_race(sc.data["operating"]["outer_race_speed"], zp, zr)
         f_scenario = omega_c / (2 * 3.141592653589793)
         desc = f"gearbox of {gearbox}"
         from epicycle.lines import sensor_width
         width = sensor_width(sc.data)
     else:
-        if teeth is None or planets is None:
+        if teeth is None:
             raise ValueError("a planetary diagnosis needs --gearbox SCENARIO.toml, or --teeth ZS ZP "
                              "ZR with --bearing (or --geometry) and --planets")
+        check_teeth(teeth, planets)
+        if bearing is None and geometry is None:
+            raise ValueError("--teeth needs the planet bearing: --bearing NAME "
+                             f"({sorted(BEARINGS)}) or --geometry D_BALL D_PITCH N_BALLS")
         zs, zp, zr = teeth
-        for name, z in (("ZS", zs), ("ZP", zp), ("ZR", zr)):
-            if z < 3:
-                raise ValueError(f"--teeth {name} = {z} must be a tooth number >= 3")
-        if zr != zs + 2 * zp:
-            raise ValueError(f"--teeth: ZR = {zr} must equal ZS + 2 ZP = {zs + 2 * zp}")
-        if planets < 1:
-            raise ValueError(f"--planets {planets} must be >= 1")
         d_ball, d_pitch, n_balls = geometry if geometry is not None else _catalogue(bearing)
         alpha = 0.0
         n_planets = planets
@@ -114,7 +138,7 @@ def planetary_kinematics(path, meas, *, gearbox, teeth, bearing, geometry, plane
     if f_c is None:
         raise ValueError(f"{path} does not state the speed; give --carrier-rpm or --input-rpm")
     freqs = planetary_frequencies(f_c, zr, zp, d_ball, d_pitch, int(n_balls), alpha, z_sun=zs)
-    return freqs.as_dict(), n_planets, desc, width
+    return PlanetaryMachine(freqs.as_dict(), n_planets, desc, width, int(n_balls))
 
 
 def _check_args(*, path, fs, rpm, geometry, tolerance, threshold_db, line_db, planets, frame,
@@ -179,6 +203,38 @@ guards against lines of mechanisms outside the families (CWRU record 130: 16 dB 
 1.5 BPFO)."""
 
 
+def check_reference(path, meas, reference, rmeas, fs) -> None:
+    """A healthy reference is a claim about the same machine: another record (not the
+    record itself) at the same sampling rate, of the same length within 1 %, and, where
+    both files state them, at the same operating point of the same gearbox and bearing."""
+    from pathlib import Path as _P
+    if _P(path).resolve() == _P(reference).resolve():
+        raise ValueError(f"--reference {reference} is the record itself: give a healthy record "
+                         "of the same machine")
+    resolve(fs, rmeas.fs, "fs", reference)
+    n, m = meas.signal.size, rmeas.signal.size
+    if abs(n - m) > 0.01 * n:
+        raise ValueError(f"--reference {reference} has {m} samples, {path} {n}: a reference of the "
+                         "same length (within 1 %) is needed, so that both spectra have one grid")
+    if meas.frequencies and rmeas.frequencies:
+        a, b = meas.frequencies.get("f_c"), rmeas.frequencies.get("f_c")
+        if a and b and abs(a - b) > 1e-6 * a:
+            raise ValueError(f"--reference {reference} was recorded at carrier {60 * b:g} rpm, "
+                             f"{path} at {60 * a:g} rpm: a reference at the same operating point "
+                             "is needed")
+    if meas.scenario and rmeas.scenario:
+        for sec, keys in (("gearbox", ("z_sun", "z_planet", "z_ring")),
+                          ("bearing", ("catalogue", "d_ball", "d_pitch", "n_balls")),
+                          ("model", ("planets",)), ("operating", ("load_torque",))):
+            for k in keys:
+                a = meas.scenario.get(sec, {}).get(k)
+                b = rmeas.scenario.get(sec, {}).get(k)
+                if a != b:
+                    raise ValueError(f"--reference {reference} states {sec}.{k} = {b!r}, {path} "
+                                     f"{a!r}: a reference of the same machine and operating "
+                                     "point is needed")
+
+
 def default_steps(planetary: bool) -> dict:
     """Pipeline steps by machine, as measured (docs/results.md): a fixed-axis bearing,
     LP + MED + EMD (the paper's pipeline; on the CWRU records the kurtogram misranks 222
@@ -187,37 +243,112 @@ def default_steps(planetary: bool) -> dict:
     return {"med": not planetary, "band": None if planetary else "emd"}
 
 
-def diagnose(path, *, channel=None, fs=None, rpm=None, bearing="6205", geometry=None,
+def check_mode(*, gearbox, teeth, bearing, geometry, planets, rpm, input_rpm, carrier_rpm,
+               frame):
+    """The arguments each kind of diagnosis needs, and none of another kind's: a partial
+    or contradictory set is refused naming the argument (no silent default).
+
+    * fixed-axis bearing: ``--bearing`` or ``--geometry``, the speed ``--rpm`` (or the
+      file's); none of ``--planets``, ``--input-rpm``, ``--carrier-rpm``, ``--frame``;
+    * planetary with ``--teeth``: ``--bearing`` or ``--geometry`` and ``--planets``, teeth
+      and planets that assemble (:func:`epicycle.kinematics.arrangement_problems`, the
+      scenario's own rules);
+    * planetary with ``--gearbox``: the file states the gearbox, the bearing and the
+      planets; ``--teeth`` and ``--geometry`` are refused, ``--bearing`` and
+      ``--planets`` must agree with it (checked when it is read).
+    """
+    if gearbox is not None and teeth is not None:
+        raise ValueError("give --gearbox SCENARIO.toml or --teeth ZS ZP ZR, not both")
+    if bearing is not None and geometry is not None:
+        raise ValueError("give --bearing NAME or --geometry D_BALL D_PITCH N, not both")
+    planetary = gearbox is not None or teeth is not None
+    if not planetary:
+        for flag, v in (("--planets", planets), ("--input-rpm", input_rpm),
+                        ("--carrier-rpm", carrier_rpm), ("--frame", frame)):
+            if v is not None:
+                raise ValueError(f"{flag} is an argument of a planetary diagnosis: give "
+                                 "--gearbox SCENARIO.toml or --teeth ZS ZP ZR (with --bearing "
+                                 "and --planets) too")
+        if bearing is None and geometry is None:
+            raise ValueError("a fixed-axis diagnosis needs the bearing: --bearing NAME "
+                             f"({sorted(BEARINGS)}) or --geometry D_BALL D_PITCH N_BALLS")
+        return False
+    if gearbox is not None:
+        if geometry is not None:
+            raise ValueError(f"--geometry: {gearbox} states the planet bearing; drop --geometry")
+        return True
+    if bearing is None and geometry is None:
+        raise ValueError("--teeth needs the planet bearing: --bearing NAME "
+                         f"({sorted(BEARINGS)}) or --geometry D_BALL D_PITCH N_BALLS")
+    check_teeth(teeth, planets)
+    return True
+
+
+def check_teeth(teeth, planets) -> None:
+    """``--teeth ZS ZP ZR`` and ``--planets N`` through the scenario's own assembly rules
+    (:func:`epicycle.kinematics.arrangement_problems`)."""
+    from epicycle.kinematics import arrangement_problems
+    if planets is None:
+        raise ValueError("--teeth needs --planets N (the number of planets)")
+    zs, zp, zr = teeth
+    for name, z in (("ZS", zs), ("ZP", zp), ("ZR", zr)):
+        if z < 3:
+            raise ValueError(f"--teeth {name} = {z} must be a tooth number >= 3")
+    if planets < 1:
+        raise ValueError(f"--planets {planets} must be >= 1")
+    for what, value, rule in arrangement_problems(zs, zp, zr, planets):
+        if what == "planets":
+            raise ValueError(f"--planets {planets} on a {zs}/{zp}/{zr} gearbox: {rule}")
+        name = {"z_ring": "ZR", "z_sun + z_ring": "ZS + ZR"}.get(what, what)
+        both = f" / --planets {planets}" if what == "z_sun + z_ring" else ""
+        raise ValueError(f"--teeth {zs} {zp} {zr}{both}: {name} = {value} "
+                         + rule.replace("z_sun + 2 z_planet", "ZS + 2 ZP"))
+
+
+def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=None,
              band="default", med=None, tolerance=0.02, threshold_db=DETECTION_DB,
              line_db=None, figures=None, gearbox=None, teeth=None, planets=None,
-             input_rpm=None, carrier_rpm=None, frame="carrier", reference=None,
+             input_rpm=None, carrier_rpm=None, frame=None, reference=None,
              reference_channel=None):
     """Run the pipeline on a file, score the candidate faults and say which are present.
 
     ``band`` (``"emd"``, ``"kurtogram"``, None) and ``med`` default to
     :func:`default_steps`; ``line_db`` to :data:`LINE_DB`, or :data:`REFERENCE_LINE_DB`
-    with a ``reference``.  Returns a dict (the ``--json`` output).
+    with a ``reference``; ``frame`` (planetary) to ``"carrier"``.  Which arguments each
+    kind of machine needs: :func:`check_mode`.  A ``reference`` must be another record
+    of the same machine at the same operating point, sampling rate and length
+    (:func:`check_reference`); the record must resolve the lines it is read at
+    (:func:`epicycle.dsp.peaks.check_resolution`).  Returns a dict (the ``--json``
+    output).
     """
     geometry = _check_args(path=path, fs=fs, rpm=rpm, geometry=geometry, tolerance=tolerance,
                            threshold_db=threshold_db, line_db=line_db, planets=planets,
-                           frame=frame, band=band, figures=figures, reference=reference,
-                           input_rpm=input_rpm, carrier_rpm=carrier_rpm)
+                           frame=frame or "carrier", band=band, figures=figures,
+                           reference=reference, input_rpm=input_rpm, carrier_rpm=carrier_rpm)
+    planetary = check_mode(gearbox=gearbox, teeth=teeth, bearing=bearing, geometry=geometry,
+                           planets=planets, rpm=rpm, input_rpm=input_rpm,
+                           carrier_rpm=carrier_rpm, frame=frame)
+    frame = frame or "carrier"
     if line_db is None:
         line_db = REFERENCE_LINE_DB if reference is not None else LINE_DB
     meas = read_signal(path, channel=channel)
     fs = resolve(fs, meas.fs, "fs", path)
-    planetary = gearbox is not None or teeth is not None
+    rmeas = None
+    if reference is not None:
+        rmeas = read_signal(reference, channel=reference_channel or meas.channel)
+        check_reference(path, meas, reference, rmeas, fs)
     if planetary:
         if rpm is not None:
             raise ValueError("--rpm is the shaft speed of a fixed-axis bearing; for a planetary "
                              "gearbox give --carrier-rpm or --input-rpm")
-        freqs, n_planets, machine, width = planetary_kinematics(
+        freqs, n_planets, machine, width, _ = planetary_kinematics(
             path, meas, gearbox=gearbox, teeth=teeth, bearing=bearing, geometry=geometry,
             planets=planets, input_rpm=input_rpm, carrier_rpm=carrier_rpm)
         from epicycle.lines import planetary_specs
         faults = planetary_specs(freqs, n_planets, frame=frame, sensor_width=width)
         characteristic = {k: freqs[k] for k in ("f_c", "f_o_c", "f_cg_c", "bpfi_c", "bpfo_c",
                                                 "bsf2_c", "f_s_c", "f_mesh")}
+        spacing, spacing_name = freqs["f_cg_c"], "f_cg^c, the cage sidebands"
         speed = {"carrier_rpm": 60 * freqs["f_c"]}
         if frame == "fixed":
             from epicycle.kinematics import window_harmonics
@@ -231,6 +362,7 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing="6205", geometry=
         faults = fixed_axis_specs(fr, bf)
         characteristic = {"bpfi": bf.bpfi, "bpfo": bf.bpfo, "bsf2": bf.bsf2, "ftf": bf.cage,
                           "shaft": fr}
+        spacing, spacing_name = bf.cage, "FTF, the cage sidebands"
         speed = {"rpm": rpm}
         machine = "fixed-axis bearing"
     steps = default_steps(planetary)
@@ -238,10 +370,9 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing="6205", geometry=
         steps["band"] = band
     if med is not None:
         steps["med"] = bool(med)
+    check_resolution(meas.signal.size, fs, spacing, spacing_name, flag=str(path))
     ref = ref_spec = None
     if reference is not None:
-        rmeas = read_signal(reference, channel=reference_channel or meas.channel)
-        resolve(fs, rmeas.fs, "fs", reference)
         ref = rmeas.signal
         rres = benchmark(ref, fs=fs, lp=True, reference=ref, **steps)
         ref_spec = (rres.frequencies, rres.squared_spectrum)
@@ -325,7 +456,7 @@ def register(sub):
     p.add_argument("--fs", type=_finite, help="sampling rate, Hz (if the file does not say)")
     p.add_argument("--rpm", type=_finite, help="fixed-axis: shaft speed, rpm (if the file does "
                    "not say)")
-    p.add_argument("--bearing", default="6205", help=f"catalogue bearing: {sorted(BEARINGS)}")
+    p.add_argument("--bearing", help=f"catalogue bearing: {sorted(BEARINGS)} (or --geometry)")
     p.add_argument("--geometry", nargs=3, metavar=("D_BALL", "D_PITCH", "N_BALLS"),
                    help="bearing geometry instead of --bearing (same length unit)")
     p.add_argument("--gearbox", metavar="SCENARIO.toml", help="planetary: the gearbox (geometry, "
@@ -335,8 +466,9 @@ def register(sub):
     p.add_argument("--planets", type=int, help="planetary: number of planets")
     p.add_argument("--input-rpm", type=_finite, help="planetary: sun (input) speed, rpm")
     p.add_argument("--carrier-rpm", type=_finite, help="planetary: carrier speed, rpm")
-    p.add_argument("--frame", choices=["carrier", "fixed"], default="carrier",
-                   help="planetary: frame of the signal (carrier IAS or a housing sensor)")
+    p.add_argument("--frame", choices=["carrier", "fixed"],
+                   help="planetary: frame of the signal (carrier IAS, the default, or a housing "
+                   "sensor)")
     p.add_argument("--reference", metavar="HEALTHY_FILE",
                    help="a healthy record: the linear prediction is fitted on it")
     p.add_argument("--band", choices=["default", "emd", "kurtogram", "none"], default="default",

@@ -15,6 +15,11 @@ import numpy as np
 
 from epicycle.files import check_input_file, verify_checksums
 
+MAX_ABS = 1e100
+"""Largest sample magnitude read: the envelope pipeline squares and sums samples (a
+squared envelope of 1e6 samples of 1e151 already overflows), so far larger values are an
+error of unit or scaling, refused by name."""
+
 
 @dataclass
 class Measurement:
@@ -71,6 +76,11 @@ def read_signal(path, *, channel: str | None = None) -> Measurement:
         raise ValueError(f"{path}: channel {meas.channel!r} has {int(bad.sum())} non-finite "
                          f"samples (NaN or inf), the first at index {int(np.argmax(bad))}; they "
                          "are not filled in silently: remove or repair them")
+    peak = float(np.max(np.abs(sig)))
+    if peak > MAX_ABS:
+        raise ValueError(f"{path}: channel {meas.channel!r} reaches {peak:.3g}: above {MAX_ABS:g} "
+                         "the squared envelope overflows double precision; rescale the record "
+                         "(its unit is free), it is not scaled silently")
     return meas
 
 

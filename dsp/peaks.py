@@ -135,3 +135,22 @@ def _band(band, fs):
     if not (0 <= lo < hi <= fs / 2):
         raise ValueError(f"band = {band!r} Hz must satisfy 0 <= low < high <= fs/2 = {fs / 2:g}")
     return lo, hi
+
+
+MIN_BINS = 4
+"""A record must put at least this many bins between the closest distinct lines it is
+read at (a cage sideband spacing): with the 4-term Blackman-Harris window's main lobe of
++/- 4 bins, 4 bins keep the lines apart at their -6 dB points."""
+
+
+def check_resolution(n: int, fs: float, spacing_hz: float, spacing_name: str, *,
+                     flag: str = "the record") -> None:
+    """Refuse a record of ``n`` samples at ``fs`` that resolves lines ``spacing_hz`` apart
+    with fewer than :data:`MIN_BINS` bins, naming the duration it needs."""
+    T = n / fs
+    need = MIN_BINS / spacing_hz
+    if T < need * (1 - 1e-9):
+        raise ValueError(f"{flag}: {T:.4g} s ({n} samples at {fs:g} Hz) gives {1 / T:.3g} Hz bins; "
+                         f"the lines read are {spacing_hz:.4g} Hz apart ({spacing_name}) and need "
+                         f"at least {MIN_BINS} bins between them: a record of >= {need:.4g} s "
+                         f"({int(np.ceil(need * fs))} samples)")

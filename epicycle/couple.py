@@ -111,10 +111,10 @@ def couple_files(combined, singles: dict, *, reference, channel=None, fs=None, k
     stated = {k: m.frequencies for k, m in meas.items() if m.frequencies}
     if gearbox is not None or teeth is not None:
         from epicycle.dsp.cli import planetary_kinematics
-        freqs, _, _, _ = planetary_kinematics(combined, meas["combined"], gearbox=gearbox, teeth=teeth,
-                                           bearing=bearing, geometry=geometry, planets=planets,
-                                           input_rpm=input_rpm, carrier_rpm=carrier_rpm)
-        n_balls = _balls(gearbox, bearing, geometry)
+        machine = planetary_kinematics(combined, meas["combined"], gearbox=gearbox, teeth=teeth,
+                                       bearing=bearing, geometry=geometry, planets=planets,
+                                       input_rpm=input_rpm, carrier_rpm=carrier_rpm)
+        freqs, n_balls = machine.frequencies, machine.n_balls
     elif stated:
         freqs = next(iter(stated.values()))
     else:
@@ -173,18 +173,6 @@ def couple_files(combined, singles: dict, *, reference, channel=None, fs=None, k
                           f"p = {m.p_value:.3g} (order {m.p_order:.3g}, evidence "
                           f"{m.p_evidence:.3g})")}
     return out
-
-
-def _balls(gearbox, bearing, geometry):
-    if gearbox is not None:
-        from epicycle.simulation import scenario as scn
-        return scn.geometry(scn.load(gearbox).data["bearing"]).n_balls
-    if geometry is not None:
-        return int(geometry[2])
-    from epicycle.kinematics import CATALOGUE
-    if bearing not in CATALOGUE:
-        raise ValueError(f"--bearing {bearing!r} is not one of {sorted(CATALOGUE)}")
-    return CATALOGUE[bearing][2]
 
 
 def cmd_couple(args) -> int:

@@ -264,3 +264,27 @@ def window_harmonics(width: float = SENSOR_WIDTH, within_db: float = WINDOW_DB,
     c = np.abs(np.fft.rfft(transfer_window(th, width)))[:max_order + 1] / n
     keep = c[1:] >= c[0] * 10 ** (-within_db / 20)
     return tuple(int(m) for m in np.nonzero(keep)[0] + 1)
+
+
+def arrangement_problems(z_sun: int, z_planet: int, z_ring: int, planets: int) -> list:
+    """Why ``planets`` equally spaced planets of these tooth numbers cannot be assembled:
+    ``[(what, value, rule)]``, empty when they can.  The rules: concentric gears
+    (``Z_r = Z_s + 2 Z_p``), equal spacing (``(Z_s + Z_r) / N`` whole) and room for the
+    planets (adjacent tip circles of diameter ``m (Z_p + 2)`` on the circle of centres of
+    radius ``m (Z_s + Z_p) / 2`` may not overlap; the module cancels)."""
+    out = []
+    if z_ring != z_sun + 2 * z_planet:
+        out.append(("z_ring", z_ring, f"must equal z_sun + 2 z_planet = {z_sun + 2 * z_planet} "
+                    "(concentric gears)"))
+    if planets < 1:
+        out.append(("planets", planets, "must be >= 1"))
+        return out
+    if (z_sun + z_ring) % planets:
+        out.append(("z_sun + z_ring", z_sun + z_ring, f"must be divisible by the {planets} "
+                    "planets for equally spaced planets"))
+    spacing = (z_sun + z_planet) * math.sin(math.pi / planets)
+    if planets > 1 and spacing <= z_planet + 2:
+        out.append(("planets", planets, f"do not fit: planet tip circles of diameter "
+                    f"{z_planet + 2} modules overlap on the circle of centres of diameter "
+                    f"{z_sun + z_planet} modules (spacing {spacing:.4g} modules)"))
+    return out

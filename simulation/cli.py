@@ -10,11 +10,16 @@ from .integrate import INTEGRATORS
 def cmd_simulate(args) -> int:
     from .run import simulate
     from .scenario import load
-    sc = load(args.scenario)
-    path = simulate(sc, args.output, duration=args.duration, progress=not args.quiet,
-                    variant=args.variant, save_state=args.save_state,
-                    integrator=args.integrator, rtol=args.rtol, force=args.force,
-                    allow_aliasing=True if args.allow_aliasing else None)
+    # the flags enter before validation, through their keys' rules (so that
+    # --allow-aliasing can admit a file that validation alone would refuse)
+    over = {k: v for k, v in (("duration", args.duration), ("integrator", args.integrator),
+                              ("rtol", args.rtol),
+                              ("allow_aliasing", True if args.allow_aliasing else None))
+            if v is not None}
+    flags = ", ".join(f"--{k.replace('_', '-')} {v!r}" for k, v in over.items())
+    sc = load(args.scenario, overrides={"simulation": over} if over else None, flags=flags)
+    path = simulate(sc, args.output, progress=not args.quiet, variant=args.variant,
+                    save_state=args.save_state, force=args.force)
     from .output import read_attrs
     a = read_attrs(path)
     st = a["integrator"]
@@ -53,6 +58,12 @@ def cmd_frequencies(args) -> int:
 LINES_FMAX = 1e5
 """Highest ``--fmax`` of ``epicycle lines``, Hz."""
 
+ALIAS_FS_MAX = 2e5
+"""Highest ``--alias-fs`` of ``epicycle lines``, Hz: the model holds nothing above its
+highest natural frequency (about 37 kHz), so a point-sampled record faster than this
+folds none of its lines into the band (and listing the folds of ever higher mesh
+harmonics would take ever longer)."""
+
 
 def cmd_lines(args) -> int:
     from epicycle.lines import Bounds, aliases, scenario_catalogue
@@ -61,6 +72,9 @@ def cmd_lines(args) -> int:
     if args.fmax > LINES_FMAX:
         raise ValueError(f"--fmax {args.fmax:g} must be at most {LINES_FMAX:g} Hz (above the "
                          "model's highest natural frequencies no line is resolved)")
+    if args.alias_fs is not None and args.alias_fs > ALIAS_FS_MAX:
+        raise ValueError(f"--alias-fs {args.alias_fs:g} must be at most {ALIAS_FS_MAX:g} Hz (a "
+                         "point-sampled record faster than that folds no line of the model)")
     sc = load(args.scenario)
     cat = scenario_catalogue(sc, frame=args.frame, bounds=Bounds(fmax=args.fmax))
     tiers = ("primary",) if args.tier == "primary" else ("primary", "combination")

@@ -239,6 +239,9 @@ def verify_result(path, content_hash: str | None = None) -> str | None:
             return verify_checksums(fh)
     except OSError as exc:
         return f"not a readable HDF5 file ({' '.join(str(exc).split())})"
+    except Exception as exc:  # noqa: BLE001 - damaged metadata raises KeyError, ValueError...
+        return (f"damaged ({type(exc).__name__}: {' '.join(str(exc).split())[:200]}): its "
+                "metadata cannot be read")
 
 
 def read_attrs(path) -> dict:

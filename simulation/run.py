@@ -193,6 +193,21 @@ def simulate(sc: scn.Scenario, out_path, *, duration: float | None = None, progr
     signals, state = finished()
     if recorder.samples != n_out:  # pragma: no cover - a bookkeeping error, never expected
         raise RuntimeError(f"recorder produced {recorder.samples} of {n_out} samples")
+    bad = {k: v for k, v in signals.items() if not np.all(np.isfinite(np.asarray(v[0])))}
+    if bad:   # a record with an overflowed sample is never marked complete
+        name, (x, *_) = next(iter(bad.items()))
+        i = int(np.argmax(~np.isfinite(np.asarray(x))))
+        attrs.update(complete=False, message=f"signal {name} holds non-finite samples (the "
+                     f"first at t = {t_out[i]:.6g} s)")
+        part_path = partial_path(out_path)
+        write_result(part_path, t=t_out - run_in, signals=signals, attrs=attrs,
+                     state=state if save_state else None,
+                     state_names=model.states if save_state else None)
+        raise SimulationError(f"{sc.name}: signal {name} holds {int(np.count_nonzero(~np.isfinite(x)))}"
+                              f" non-finite samples (the first at t = {t_out[i]:.6g} s: an overflow; "
+                              f"check the values that scale it, e.g. a sensor's mass); the record "
+                              f"is in {part_path} (complete = False); {out_path} was not written",
+                              res) from None
     return write_result(out_path, t=t_out - run_in, signals=signals, attrs=attrs,
                         state=state if save_state else None,
                         state_names=model.states if save_state else None)

@@ -18,7 +18,11 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from epicycle.kinematics import carrier_speed_for_outer_race, planetary_frequencies
+from epicycle.kinematics import (
+    arrangement_problems,
+    carrier_speed_for_outer_race,
+    planetary_frequencies,
+)
 from epicycle.model import features
 from epicycle.model.features import Context, FeatureError
 from epicycle.model.frame import OMEGA_MODES
@@ -64,7 +68,16 @@ SCHEMA = {
                    "noise_snr_db": _NUM, "seed": int, "allow_aliasing": bool},
     "parameters": None,  # raw model parameters, SI
 }
+CLEARANCE_LIMIT = 0.02
+"""Largest free radial travel ``c`` of a ball bearing, as a fraction of its ball diameter
+(ISO 5753 group C5 of a 20 mm bore is 30-48 um of radial internal clearance, 2c, on 8 mm
+balls: c / D_b ~ 0.003; 0.02 leaves 6x that, beyond which the contact model of eq. 11 no
+longer describes a rolling bearing)."""
+
 SENSOR_KEYS = {"name": str, "angle": _NUM, "width": _NUM, "mass": _NUM}
+SENSOR_MASS = (1e-3, 1e5)
+"""Plausible effective masses of a sensor's force path, kg (1 g to 100 t: the signal is
+the path's force over it, and a mass outside overflows or vanishes)."""
 """``[[sensors]]``: a fixed sensor on the ring (simulation/output.py sensor_signals)."""
 
 
@@ -133,11 +146,21 @@ class Scenario:
         return from_dict(_merge(self.data, sections), self.source)
 
 
-def load(path, base_dir: Path | None = None) -> Scenario:
-    """Read, merge over the base, and validate a scenario file."""
+def load(path, base_dir: Path | None = None, overrides: dict | None = None,
+         flags: str = "") -> Scenario:
+    """Read, merge over the base, apply ``overrides`` (``{section: {key: value}}``: the
+    command line's flags, through the same rules as the file's values) and validate a
+    scenario file, once.  ``flags`` names the overriding flags in error messages."""
     path = Path(path)
     data = _read(path)
-    return from_dict(data, str(path), base_dir or SCENARIO_DIR)
+    if overrides:
+        data = _merge(data, overrides)
+    try:
+        return from_dict(data, str(path), base_dir or SCENARIO_DIR)
+    except ScenarioError as exc:
+        if flags and overrides:
+            raise ScenarioError(f"{flags}: {exc}") from None
+        raise
 
 
 def from_dict(data: dict, source: str = "<dict>", base_dir: Path | None = None) -> Scenario:
@@ -279,21 +302,14 @@ def validate(data: dict, source: str = "<dict>") -> None:
     for k in ("z_sun", "z_planet", "z_ring"):
         if g[k] < 8:
             err(f"gearbox.{k}", g[k], "must be a tooth number >= 8")
-    if g["z_ring"] != g["z_sun"] + 2 * g["z_planet"]:
-        err("gearbox.z_ring", g["z_ring"], f"must equal z_sun + 2 z_planet = "
-            f"{g['z_sun'] + 2 * g['z_planet']} (concentric gears)")
     planets = data["model"].get("planets", 3)
-    if planets < 1:
-        err("model.planets", planets, "must be >= 1")
-    if (g["z_sun"] + g["z_ring"]) % planets:
-        err("gearbox.z_sun + z_ring", g["z_sun"] + g["z_ring"], f"must be divisible by "
-            f"model.planets = {planets} for equally spaced planets")
-    # planets must fit: adjacent tip circles (radius m (z_p + 2) / 2) may not overlap
-    a = g["module"] * (g["z_sun"] + g["z_planet"]) / 2
-    if planets > 1 and 2 * a * math.sin(math.pi / planets) <= g["module"] * (g["z_planet"] + 2):
-        err("model.planets", planets, f"do not fit: planet tip circles of diameter "
-            f"{g['module'] * (g['z_planet'] + 2) * 1e3:.4g} mm overlap on the {2 * a * 1e3:.4g} mm "
-            f"circle of centres (spacing {2 * a * math.sin(math.pi / planets) * 1e3:.4g} mm)")
+    # concentric gears, equal spacing, room for the planets: one rule set, shared with
+    # the diagnosis (epicycle.kinematics.arrangement_problems)
+    for what, value, rule in arrangement_problems(g["z_sun"], g["z_planet"], g["z_ring"], planets):
+        key = {"z_ring": "gearbox.z_ring", "planets": "model.planets"}.get(what, f"gearbox.{what}")
+        if what == "z_sun + z_ring":
+            rule = rule.replace(f"the {planets} planets", f"model.planets = {planets}")
+        err(key, value, rule)
     m_ = data["model"]
     for k, (lo, hi) in OPTION_RANGES.items():   # the model's own option ranges
         if k in m_ and not lo <= m_[k] <= hi:
@@ -372,6 +388,10 @@ def validate(data: dict, source: str = "<dict>") -> None:
         geo.check()
     except ValueError as exc:
         err("bearing", "geometry", str(exc))
+    if not 0 <= b["clearance"] <= CLEARANCE_LIMIT * geo.d_ball:
+        err("bearing.clearance", b["clearance"], f"must be in [0, {CLEARANCE_LIMIT:g} x the ball "
+            f"diameter] = [0, {CLEARANCE_LIMIT * geo.d_ball:.3g}] m (the free radial travel c of "
+            "eq. 11, in m: a few um for this size, e.g. 5e-6)")
     if "balls" in m_ and m_["balls"] != geo.n_balls:
         err("model.balls", m_["balls"], f"contradicts the bearing's {geo.n_balls} balls ("
             f"bearing.{'n_balls' if 'n_balls' in b else 'catalogue'} = "
@@ -460,8 +480,13 @@ def validate(data: dict, source: str = "<dict>") -> None:
         names.add(sen["name"])
         if "width" in sen and not 0 < sen["width"] <= 2 * math.pi:
             err(f"{where}.width", sen["width"], "must be in (0, 2 pi] rad (the window's full width)")
-        if "mass" in sen and not sen["mass"] > 0:
-            err(f"{where}.mass", sen["mass"], "must be > 0 kg")
+        if "mass" in sen and not SENSOR_MASS[0] <= sen["mass"] <= SENSOR_MASS[1]:
+            err(f"{where}.mass", sen["mass"], f"must be in [{SENSOR_MASS[0]:g}, "
+                f"{SENSOR_MASS[1]:g}] kg (the effective mass of the sensor's force path)")
+        if abs(sen["angle"]) > 2 * math.pi:
+            err(f"{where}.angle", sen["angle"], "must be in [-2 pi, 2 pi] rad"
+                + (f" ({sen['angle']:g} looks like degrees: {math.radians(sen['angle']):.6g} rad)"
+                   if abs(sen["angle"]) <= 360 else ""))
     faults = data.get("faults", [])
     if not isinstance(faults, list):
         err("faults", faults, "must be an array of tables [[faults]]")

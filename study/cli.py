@@ -5,33 +5,32 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-MIN_CAGE_BINS = 4
-"""The study's records must resolve the cage frequency by this many bins: its closest
-distinct lines (the single-ball faults' ``l f_cg^c`` sidebands) are f_cg^c apart."""
-
 
 def check_resolution(scen) -> None:
-    """Refuse records too short to resolve the lines the study reads (before any work)."""
+    """Refuse records too short to resolve the lines the study reads (before any work):
+    the rule of :func:`epicycle.dsp.peaks.check_resolution` (the diagnosis's too), with
+    the closest distinct lines the single-ball faults' ``l f_cg^c`` sidebands."""
+    from epicycle.dsp.peaks import check_resolution as rule
     from epicycle.simulation.run import frequencies
     for _, sc in scen:
         sim = sc.data["simulation"]
-        f_cg = frequencies(sc)["f_cg_c"]
-        need = MIN_CAGE_BINS / f_cg
-        if sim["duration"] < need:
-            raise ValueError(f"--duration {sim['duration']:g} s gives {1 / sim['duration']:.3g} Hz "
-                             f"bins; the study reads lines {f_cg:.3g} Hz (f_cg^c) apart and needs "
-                             f"at least {MIN_CAGE_BINS} bins between them: duration >= {need:.3g} s")
+        rule(int(round(sim["duration"] * sim["fs"])), sim["fs"], frequencies(sc)["f_cg_c"],
+             "f_cg^c, the cage sidebands", flag=f"--duration {sim['duration']:g}")
 
 
 def check_scheduler(address: str, timeout: float = 5.0) -> None:
     """Refuse a scheduler address that is malformed or does not answer, before any work."""
     import socket
     from urllib.parse import urlsplit
-    u = urlsplit(address if "://" in address else f"tcp://{address}")
+    if not address.strip():
+        raise ValueError("--scheduler '' is empty: give an address tcp://HOST:PORT, or drop "
+                         "--scheduler to run on a local cluster")
     try:
+        u = urlsplit(address if "://" in address else f"tcp://{address}")
         host, port = u.hostname, u.port
     except ValueError:
         host = port = None
+        u = urlsplit("tcp://")
     if u.scheme not in ("tcp", "tls") or not host or not port:
         raise ValueError(f"--scheduler {address!r} must be an address tcp://HOST:PORT")
     try:
@@ -45,10 +44,13 @@ def check_run_args(args) -> None:
     """The options every run on the cluster takes (study, sweep): ``--workers``, ``-o``
     and ``--scheduler``, checked before any work."""
     from epicycle.files import check_output_folder
-    if args.workers is not None and args.workers < 1:
-        raise ValueError(f"--workers {args.workers} must be >= 1")
+
+    from .runner import MAX_LOCAL_WORKERS
+    if args.workers is not None and not 1 <= args.workers <= MAX_LOCAL_WORKERS:
+        raise ValueError(f"--workers {args.workers} must be in 1..{MAX_LOCAL_WORKERS} (worker "
+                         "processes of the local cluster)")
     check_output_folder(args.output, flag="-o")
-    if args.scheduler:
+    if args.scheduler is not None:
         check_scheduler(args.scheduler)
 
 

@@ -375,13 +375,13 @@ def study_couplings(descs, sa: dict, paths: dict, real_descs=(), *, envelope,
     if healthy is None:
         return [], {}
     fs = healthy.fs
+    group = {d["id"]: d["group"] for d in descs}
     cases = {d["id"]: singles_of(d) for d in descs if d["group"] in COMBINED and d["id"] in sa
              and all(s in sa for s in d["singles"])}
     needed = sorted({s for names in cases.values() for s in names.values()})
     pos = {s: evidence_positions(sa[s].catalogue, family_name(sa[s].faults, sa[s].n_balls))
            for s in needed}
-    paper_cases = {c: n for c, n in cases.items()
-                   if next(d for d in descs if d["id"] == c)["group"] != "distributed x localized"}
+    paper_cases = {c: n for c, n in cases.items() if group[c] != "distributed x localized"}
     readings = {c: [] for c in cases}
     sets = ["A0"]
     raw = {k: read_result(paths[k])["x"] for k in ["healthy", *needed, *paper_cases]}
@@ -422,7 +422,7 @@ def study_couplings(descs, sa: dict, paths: dict, real_descs=(), *, envelope,
             summ = summarise(rd, m) if rd else {"readings": 0}
             v = verdict(summ, paper)
             measures[m] = {**summ, **v, "base": base.measures[m].as_dict()}
-        rows.append({"case": c, "group": next(d for d in descs if d["id"] == c)["group"],
+        rows.append({"case": c, "group": group[c],
                      "paper": paper, "verdict": measures[VERDICT_MEASURE]["verdict"],
                      "reason": measures[VERDICT_MEASURE]["reason"],
                      "verdict_measure": VERDICT_MEASURE, "measures": measures,
@@ -435,8 +435,7 @@ def study_couplings(descs, sa: dict, paths: dict, real_descs=(), *, envelope,
     if controls:
         groups = {}
         for c, names in paper_cases.items():
-            groups.setdefault(next(d for d in descs if d["id"] == c)["group"], set()).update(
-                names.values())
+            groups.setdefault(group[c], set()).update(names.values())
         for members in groups.values():
             for a in sorted(members):
                 for b in sorted(members):

@@ -35,6 +35,13 @@ from distributed.diagnostics.plugin import WorkerPlugin
 
 from epicycle.simulation import scenario as scn
 
+SCHEDULER_TIMEOUT = 20.0
+"""Seconds a client waits for a scheduler to answer (``--scheduler``) before giving up."""
+
+MAX_LOCAL_WORKERS = 64
+"""Most worker processes of a local cluster (``--workers``): beyond the machine's cores
+each one only adds memory and start-up time (a worker process holds about 150 MB)."""
+
 WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
 """Dask settings of the study's cluster: the statistical profiler samples every worker
 thread's stack every 10 ms under the GIL, which the Python parts of a simulation (the
@@ -231,7 +238,8 @@ def run_study(scenarios, out_dir, *, workers: int = 2, scheduler: str | None = N
         return manifest
     cluster = None
     if scheduler:
-        client = Client(scheduler)
+        probe_scheduler(scheduler, SCHEDULER_TIMEOUT)
+        client = Client(scheduler, timeout=SCHEDULER_TIMEOUT)
     else:
         # one thread per worker process, and single-threaded BLAS inside it, so that N
         # workers use N cores without oversubscription
@@ -275,6 +283,32 @@ def run_study(scenarios, out_dir, *, workers: int = 2, scheduler: str | None = N
         if cluster is not None:
             cluster.close()
     return manifest
+
+
+def probe_scheduler(address: str, timeout: float) -> None:
+    """Ask the scheduler at ``address`` who it is, within ``timeout`` seconds in all: a
+    port that accepts TCP and never answers (where ``distributed.Client`` would wait for
+    ever) is refused in one line naming ``--scheduler``."""
+    import asyncio
+
+    from distributed.comm import connect
+
+    async def ask():
+        comm = await connect(address, timeout=timeout)
+        try:
+            await comm.write({"op": "identity"})
+            reply = await comm.read()
+        finally:
+            await comm.close()
+        if not isinstance(reply, dict) or "type" not in reply:
+            raise OSError(f"not a Dask scheduler (it answered {str(reply)[:80]!r})")
+
+    try:
+        asyncio.run(asyncio.wait_for(ask(), timeout))
+    except (OSError, TimeoutError, asyncio.TimeoutError, ValueError, TypeError) as exc:
+        raise ValueError(f"--scheduler {address}: no Dask scheduler answered within "
+                         f"{timeout:g} s ({type(exc).__name__}: {' '.join(str(exc).split())[:120]}"
+                         "); start one with `dask scheduler` or drop --scheduler") from None
 
 
 def prepare_check(sc) -> None:

@@ -48,6 +48,12 @@ class SweepError(ValueError):
     """A sweep file that breaks a rule; the message names the key, the value and the rule."""
 
 
+def _canonical(path: str) -> str:
+    """One spelling per scenario key: ``faults[00].depth`` is ``faults[0].depth``."""
+    table, index, section, key = _PATH.match(path).groups()
+    return f"{table}[{int(index)}].{key}" if table else f"{section}.{key}"
+
+
 def _apply(data: dict, path: str, value):
     m = _PATH.match(path)
     table, index, section, key = m.groups()
@@ -88,29 +94,49 @@ def load_sweep(path) -> tuple[dict, list]:
     if not isinstance(axes, dict) or not axes:
         raise SweepError(f"{path}: [axes] must give at least one axis, e.g. "
                          '"operating.outer_race_speed" = [40.0, 70.0]')
+    canonical = {}
     for k, vals in axes.items():
+        if isinstance(vals, dict):
+            inner = next(iter(vals), "key")
+            raise SweepError(f"{path}: axes.{k!r}: a table, not a list: a dotted key must be "
+                             f'quoted, e.g. "{k}.{inner}" = [...]')
         if not _PATH.match(k):
             raise SweepError(f"{path}: axes.{k!r}: not a scenario key (section.key or "
                              "faults[i].key)")
         if not isinstance(vals, list) or not vals:
             raise SweepError(f"{path}: axes.{k!r} = {vals!r} must be a non-empty list of values")
+        c = _canonical(k)
+        if c in canonical:
+            raise SweepError(f"{path}: axes {canonical[c]!r} and {k!r} name one key ({c}): one "
+                             "axis per key")
+        canonical[c] = k
+        kinds = {"number" if isinstance(v, (int, float)) and not isinstance(v, bool) else
+                 type(v).__name__ for v in vals}
+        if len(kinds) != 1 or kinds - {"number", "str", "bool"}:
+            raise SweepError(f"{path}: axes.{k!r} = {vals!r}: the values of an axis must be all "
+                             "numbers, all text or all booleans")
+        if len({repr(v) for v in vals}) != len(vals):
+            raise SweepError(f"{path}: axes.{k!r} = {vals!r} repeats a value")
     names = list(axes)
     if mode == "zip":
         sizes = {k: len(v) for k, v in axes.items()}
         if len(set(sizes.values())) != 1:
             raise SweepError(f"{path}: mode = 'zip' needs axes of one length, got {sizes}")
-        combos = list(zip(*axes.values()))
+        n = next(iter(sizes.values()))
     else:
         n = math.prod(len(v) for v in axes.values())
-        if n > MAX_POINTS:
-            raise SweepError(f"{path}: {n} points; at most {MAX_POINTS}")
-        combos = list(itertools.product(*axes.values()))
+    if n > MAX_POINTS:
+        raise SweepError(f"{path}: {n} points (mode {mode!r}); at most {MAX_POINTS}")
+    combos = list(zip(*axes.values())) if mode == "zip" else list(itertools.product(*axes.values()))
     metric = sw.get("metric", f"{LINES[2]}_db")
     columns = [f"{ln}_{q}" for q in ("amp", "db") for ln in LINES]
-    if not isinstance(metric, str) or not (metric in columns or metric.startswith(("score_",
-                                                                                "present_"))):
-        raise SweepError(f"{path}: sweep.metric = {metric!r} must be one of {columns} or "
-                         "score_<fault>")
+    families = _families(base_sc)
+    allowed = columns + [f"{q}_{f}" for q in ("score", "present") for f in families]
+    if not isinstance(metric, str) or metric not in allowed:
+        import difflib
+        close = difflib.get_close_matches(str(metric), allowed, n=1, cutoff=0.6)
+        raise SweepError(f"{path}: sweep.metric = {metric!r} must be one of {allowed}"
+                         + (f"; did you mean {close[0]!r}?" if close else ""))
     points = []
     for i, combo in enumerate(combos):
         d = copy.deepcopy(base_sc.data)
@@ -121,10 +147,22 @@ def load_sweep(path) -> tuple[dict, list]:
             sc = scn.from_dict(d, f"{path} point {i} ({where})")
         except scn.ScenarioError as exc:
             raise SweepError(str(exc)) from None
+        from .cli import check_resolution
+        try:
+            check_resolution([(None, sc)])
+        except ValueError as exc:
+            raise SweepError(f"{path} point {i} ({where}): {exc}") from None
         pid = f"p{i:05d}-{sc.content_hash[:8]}"
         points.append(({"id": pid, "group": "sweep", "values": dict(zip(names, combo))}, sc))
     return {"name": name, "mode": mode, "metric": metric, "axes": names,
             "source": str(path)}, points
+
+
+def _families(sc) -> list:
+    """The diagnosis families of the sweep's table (those ``diagnose --gearbox`` scores)."""
+    from epicycle.lines import planetary_specs
+    from epicycle.simulation.run import frequencies
+    return [f.name for f in planetary_specs(frequencies(sc), sc.data["model"].get("planets", 3))]
 
 
 def line_heights(path) -> dict:
@@ -207,8 +245,8 @@ def plot(spec: dict, rows: list, path: Path) -> Path:
         for r in ok:
             grid[ys.index(r[axes[1]]), xs.index(r[axes[0]])] = float(r[metric])
         im = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
-        ax.set_xticks(range(len(xs)), [f"{v:g}" for v in xs])
-        ax.set_yticks(range(len(ys)), [f"{v:g}" for v in ys])
+        ax.set_xticks(range(len(xs)), [_label(v) for v in xs])
+        ax.set_yticks(range(len(ys)), [_label(v) for v in ys])
         ax.set_xlabel(axes[0])
         ax.set_ylabel(axes[1])
         fig.colorbar(im, ax=ax, label=metric)
@@ -217,6 +255,9 @@ def plot(spec: dict, rows: list, path: Path) -> Path:
                 ax.text(j, i, f"{v:.1f}", ha="center", va="center", color="w", fontsize=8)
     else:
         xs = [r[axes[0]] for r in ok]
+        if any(isinstance(v, (str, bool)) for v in xs):   # a text axis: categories
+            ax.set_xticks(range(len(xs)), [_label(v) for v in xs])
+            xs = list(range(len(xs)))
         ax.plot(xs, [float(r[metric]) for r in ok], "o-")
         ax.set_xlabel(axes[0])
         ax.set_ylabel(metric)
@@ -228,15 +269,36 @@ def plot(spec: dict, rows: list, path: Path) -> Path:
     return path
 
 
+def _label(v) -> str:
+    return f"{v:g}" if isinstance(v, (int, float)) and not isinstance(v, bool) else str(v)
+
+
+MARKER = ".epicycle-sweep"
+"""A file in a sweep's output folder naming the sweep that wrote its table and plot."""
+
+
+def check_outputs(out: Path, source: str, force: bool) -> None:
+    """Refuse to replace a ``sweep.csv``/``sweep.png`` that this sweep did not write
+    (no marker, or another sweep's), unless ``--force``."""
+    mine = (out / MARKER).read_text().strip() if (out / MARKER).is_file() else None
+    for name in ("sweep.csv", "sweep.png"):
+        if (out / name).exists() and mine != str(Path(source).resolve()) and not force:
+            raise ValueError(f"-o {out}: {name} exists and was not written by this sweep "
+                             f"({'written by ' + mine if mine else 'not by epicycle sweep'}); "
+                             "choose another -o or pass --force to replace it")
+
+
 def cmd_sweep(args) -> int:
     from .cli import check_run_args
     from .runner import run_study
     check_run_args(args)
     spec, points = load_sweep(args.sweep)
     out = Path(args.output)
+    check_outputs(out, spec["source"], args.force)
     results = out / "results"
     manifest = run_study(points, results, workers=args.workers, scheduler=args.scheduler,
                          progress=not args.quiet)
+    (out / MARKER).write_text(str(Path(spec["source"]).resolve()) + "\n")
     csv_path = analyse(spec, points, results, manifest, out)
     failed = [k for k, v in manifest.items() if v["status"] != "complete"]
     print(f"sweep {spec['name']}: {len(points) - len(failed)}/{len(points)} points complete; "
@@ -252,5 +314,7 @@ def register(sub):
     p.add_argument("--workers", type=int, default=2, help="LocalCluster worker processes")
     p.add_argument("--scheduler", help="address of an existing Dask scheduler")
     p.add_argument("-o", "--output", default="sweep", help="output folder")
+    p.add_argument("--force", action="store_true",
+                   help="replace a sweep.csv/sweep.png in -o that this sweep did not write")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=cmd_sweep)

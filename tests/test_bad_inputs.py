@@ -77,6 +77,7 @@ SCENARIO_VALUES = [
     ("gearbox", "densty", "7850.0", "did you mean 'density'"),
     ("gearbox", "density", "nan", "gearbox.density"),
     ("gearbox", "density", "inf", "gearbox.density"),
+    ("bearing", "clearance", "1.0", "bearing.clearance"),
     ("mesh", "stiffness", '"sine"', "mesh.stiffness"),
     ("mesh", "stiffness", '"table"', "mesh.sun_planet"),
     ("mesh", "single_pair_stiffness", "0", "mesh.single_pair_stiffness"),
@@ -84,7 +85,7 @@ SCENARIO_VALUES = [
     ("mesh", "smoothng", "0.04", "did you mean 'smoothing'"),
     ("mesh", "sun_planet", '"abc"', "mesh.sun_planet"),
     ("bearing", "catalogue", '"6299"', "bearing.catalogue"),
-    ("bearing", "clearance", "-1e-6", "bearing.clearance"),
+    ("bearing", "clearance", "-2e-6", "bearing.clearance"),
     ("bearing", "conformity", "0", "bearing.conformity"),
     ("bearing", "m_sprung", "0", "bearing.m_sprung"),
     ("bearing", "m_inner", "-0.04", "bearing.m_inner"),
@@ -186,6 +187,9 @@ SENSORS = [
     ('name = "top"\nangle = 0.0\nmass = 0', "sensors[0].mass"),
     ('name = "top"\nangle = 0.0\nwidht = 1.0', "did you mean 'width'"),
     ('name = "top"\nangle = "up"', "sensors[0].angle"),
+    ('name = "top"\nangle = 90', "looks like degrees"),
+    ('name = "top"\nangle = 0.0\nmass = 1e-300', "sensors[0].mass"),
+    ('name = "top"\nangle = 0.0\nmass = 1e9', "sensors[0].mass"),
 ]
 
 WHOLE_FILES = [   # (file text, needle)
@@ -320,7 +324,41 @@ def _cases():
              "checksum"),
             (["{partial_result}", "--channel", "carrier_speed", "--gearbox", "{scenario}"],
              "incomplete")]:
+        if not any(a in args for a in ("--bearing", "--geometry", "--gearbox")):
+            args = args + ["--bearing", "6205"]   # no silent default bearing (check_mode)
         out.append((f"diagnose-{' '.join(args)}", ("scenario", ok), d + args, needle))
+    # partial or contradictory argument sets, and references that are no reference
+    for args, needle in [
+            (["{csv}", "--fs", "1e4", "--rpm", "1797"], "--bearing"),
+            (["{csv}", "--fs", "1e4", "--teeth", "21", "33", "87", "--planets", "3",
+              "--carrier-rpm", "250"], "--bearing"),
+            (["{csv}", "--fs", "1e4", "--rpm", "1797", "--bearing", "6205", "--planets", "3"],
+             "--planets"),
+            (["{csv}", "--fs", "1e4", "--rpm", "1797", "--bearing", "6205", "--carrier-rpm", "250"],
+             "--carrier-rpm"),
+            (["{csv}", "--fs", "1e4", "--bearing", "6205", "--frame", "fixed"], "--frame"),
+            (["{csv}", "--fs", "1e4", "--teeth", "21", "33", "87", "--bearing", "6204",
+              "--planets", "40", "--carrier-rpm", "250"], "--planets 40"),
+            (["{csv}", "--fs", "1e4", "--teeth", "21", "33", "87", "--bearing", "6204",
+              "--planets", "5", "--carrier-rpm", "250"], "divisible"),
+            (["{csv}", "--fs", "1e4", "--gearbox", "{scenario}", "--teeth", "21", "33", "87"],
+             "not both"),
+            (["{csv}", "--fs", "1e4", "--gearbox", "{scenario}", "--bearing", "6205"],
+             "--bearing 6205 contradicts"),
+            (["{csv}", "--fs", "1e4", "--gearbox", "{scenario}", "--geometry", "7", "39", "9"],
+             "--geometry"),
+            (["{csv}", "--fs", "1e4", "--rpm", "1797", "--bearing", "6205", "--geometry", "7",
+              "39", "9"], "not both"),
+            (["{csv}", "--fs", "1e4", "--rpm", "1797", "--bearing", "6205", "--reference",
+              "{csv}"], "the record itself"),
+            (["{csv}", "--fs", "1e4", "--rpm", "1797", "--bearing", "6205", "--reference",
+              "{short_csv}"], "same length"),
+            (["{short_csv}", "--fs", "1e4", "--rpm", "1797", "--bearing", "6205"],
+             "bins between them"),
+            (["{huge_csv}", "--fs", "1e4", "--rpm", "1797", "--bearing", "6205"], "huge.csv"),
+            (["{result}", "--channel", "carrier_speed", "--gearbox", "{scenario}",
+              "--reference", "{result_b}"], "same operating point")]:
+        out.append((f"diagnose-rules-{' '.join(args)}", ("scenario", ok), d + args, needle))
     # modal
     lp = LIN_PARKER
     for name, text, needle in [
@@ -382,15 +420,38 @@ def _cases():
             ("section", sw + '"operating.load_torque" = [1.0]\n[extra]\n', "extra")]:
         out.append((f"sweep-{name}", ("config", text), ["sweep", "{config}", "-o", "{dir}/o"],
                     needle))
+    for name, text, needle in [
+            ("index-spellings", sw + '"faults[0].depth" = [5e-6]\n"faults[00].depth" = [1.5e-5]\n',
+             "name one key"),
+            ("unquoted-dotted", sw + 'operating.load_torque = [1.0]\n', "must be quoted"),
+            ("metric-prefix", '[sweep]\nbase = "default"\nmetric = "score_outter"\n[axes]\n'
+             '"operating.load_torque" = [1.0]\n', "did you mean 'score_outer'"),
+            ("mixed-axis", sw + '"operating.load_torque" = [1.0, "two"]\n', "all numbers"),
+            ("repeated-value", sw + '"operating.load_torque" = [1.0, 1.0]\n', "repeats"),
+            ("zip-cap", '[sweep]\nbase = "default"\nmode = "zip"\n[axes]\n'
+             f'"operating.load_torque" = [{", ".join(str(float(i)) for i in range(100_001))}]\n',
+             "at most"),
+            ("short-points", sw + '"simulation.duration" = [0.02, 2.0]\n', "bins between them")]:
+        out.append((f"sweep-{name}", ("config", text), ["sweep", "{config}", "-o", "{dir}/o"],
+                    needle))
     out.append(("sweep-workers", ("config", sw + '"operating.load_torque" = [1.0]\n'),
                 ["sweep", "{config}", "--workers", "0"], "--workers"))
+    out.append(("sweep-own-table", ("config", sw + '"operating.load_torque" = [1.0]\n'),
+                ["sweep", "{config}", "-o", "{dir}/mine"], "sweep.csv exists"))
+    out.append(("sweep-scheduler-empty", ("config", sw + '"operating.load_torque" = [1.0]\n'),
+                ["sweep", "{config}", "--scheduler", ""], "--scheduler"))
+    out.append(("lines-alias-huge", ("scenario", ok), ["lines", "{scenario}", "--alias-fs", "1e11"],
+                "--alias-fs"))
     # study
     for args, needle in [(["--duration", "0.007"], "--duration"),
                          (["--duration", "-1"], "--duration"), (["--duration", "nan"], "--duration"),
                          (["--workers", "0"], "--workers"), (["--workers", "-1"], "--workers"),
                          (["--run-in", "-1"], "--run-in"), (["-o", "{csv}"], "-o"),
                          (["--scheduler", "tcp://127.0.0.1:1"], "--scheduler"),
-                         (["--scheduler", "nonsense"], "--scheduler")]:
+                         (["--scheduler", "nonsense"], "--scheduler"),
+                         (["--scheduler", ""], "--scheduler"),
+                         (["--scheduler", "tcp://[::1:8786"], "--scheduler"),
+                         (["--workers", "100000"], "--workers")]:
         out.append((f"study-{' '.join(args)}", None, ["study", "--quiet", *args], needle))
     return out
 
@@ -430,6 +491,10 @@ def files(tmp_path_factory):
     sig = {"carrier_speed": (np.sin(2 * np.pi * 50 * t), "rad/s", "test")}
     attrs = {"fs": 1e4, "complete": True, "frequencies": {"f_c": 4.0}}
     write_result(src / "result.h5", t=t, signals=sig, attrs=attrs)
+    write_result(src / "result_b.h5", t=t, signals=sig, attrs={**attrs,
+                                                                 "frequencies": {"f_c": 5.0}})
+    (src / "huge.csv").write_text("DE_time\n" + "\n".join(f"{v * 1e300:.6e}" for v in x))
+    (src / "short.csv").write_text("DE_time\n" + "\n".join(f"{v:.6f}" for v in x[:500]))
     write_result(src / "partial.h5", t=t, signals=sig, attrs={**attrs, "complete": False})
     # damage inside the data, attributes intact (as a zeroed disk block would)
     import shutil
@@ -458,6 +523,8 @@ def test_bad_input_is_refused_in_one_line_and_changes_nothing(case, files, tmp_p
     for p in files.iterdir():
         shutil.copy(p, tmp_path / p.name)
     (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "mine").mkdir()
+    (tmp_path / "sub" / "mine" / "sweep.csv").write_text("my own table\n")
     places = {"dir": tmp_path / "sub", "out": tmp_path / "out.h5",
               "result": tmp_path / "result.h5", "corrupt_result": tmp_path / "corrupt.h5",
               "partial_result": tmp_path / "partial.h5", "csv": tmp_path / "sig.csv",
@@ -468,6 +535,8 @@ def test_bad_input_is_refused_in_one_line_and_changes_nothing(case, files, tmp_p
               "ragged_csv": tmp_path / "ragged.csv", "nan_csv": tmp_path / "nan.csv",
               "npy2d": tmp_path / "two.npy", "txt": tmp_path / "signal.txt",
               "fake_h5": tmp_path / "fake.h5", "scenario": tmp_path / "s.toml",
+              "result_b": tmp_path / "result_b.h5", "short_csv": tmp_path / "short.csv",
+              "huge_csv": tmp_path / "huge.csv",
               "config": tmp_path / "c.toml"}
     (tmp_path / "s.toml").write_text('base = "default"\n')
     if written is not None:
@@ -485,7 +554,7 @@ def test_bad_input_is_refused_in_one_line_and_changes_nothing(case, files, tmp_p
 
 
 def test_the_corpus_is_large_enough():
-    assert len(CASES) >= 150, len(CASES)
+    assert len(CASES) >= 330, len(CASES)
     assert len({c[0] for c in CASES}) == len(CASES)
 
 

@@ -130,7 +130,7 @@ def test_study_on_a_separate_scheduler_with_isolated_workers(tmp_path):
 
         from epicycle.cli import main
         (tmp_path / "base.toml").write_text(
-            'base = "default"\n[simulation]\nduration = 0.2\nrun_in = 0.05\n[[faults]]\n'
+            'base = "default"\n[simulation]\nduration = 0.85\nrun_in = 0.05\n[[faults]]\n'
             'kind = "outer_spall"\ndepth = 1.0e-5\nwidth = 0.05\n')
         (tmp_path / "sweep.toml").write_text(
             '[sweep]\nbase = "base.toml"\nmode = "zip"\n[axes]\n'

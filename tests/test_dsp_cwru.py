@@ -28,7 +28,7 @@ RECORDS = {"105": ("12k_Drive_End_IR007_0_105.mat", 12000, "inner"),
 @pytest.mark.parametrize("rec", ["105", "130"])
 def test_race_faults_rank_first_and_alone_present(rec):
     name, fs, truth = RECORDS[rec]
-    out = diagnose(CWRU / name, fs=fs)
+    out = diagnose(CWRU / name, fs=fs, bearing="6205")
     best = out["ranking"][0]
     assert best["fault"] == truth and best["detected"]
     assert abs(best["frequency_hz"] - best["expected_hz"]) <= out["tolerance"] * best["expected_hz"]
@@ -39,14 +39,14 @@ def test_race_faults_rank_first_and_alone_present(rec):
 
 def test_healthy_record_has_nothing_present():
     name, fs, _ = RECORDS["97"]
-    out = diagnose(CWRU / name, fs=fs)
+    out = diagnose(CWRU / name, fs=fs, bearing="6205")
     assert all(r["score"] < DETECTION_DB for r in out["ranking"]), out["ranking"]
     assert out["present"] == []
 
 
 def test_ball_record_report():
     name, fs, _ = RECORDS["222"]
-    out = diagnose(CWRU / name, fs=fs)
+    out = diagnose(CWRU / name, fs=fs, bearing="6205")
     best = out["ranking"][0]
     # what the pipeline finds (see the module docstring): ball first, not above threshold,
     # nothing present (its lines stand 12-15 dB, below the 20 dB of a confirmed line)
@@ -69,4 +69,4 @@ def test_cli_json(tmp_path):
 def test_contradicting_rpm_is_an_error():
     name, fs, _ = RECORDS["105"]
     with pytest.raises(ValueError, match="contradicts"):
-        diagnose(CWRU / name, fs=fs, rpm=1500)
+        diagnose(CWRU / name, fs=fs, rpm=1500, bearing="6205")

@@ -10,7 +10,7 @@ from epicycle.cli import main
 
 BASE = '''base = "default"
 [simulation]
-duration = 0.4
+duration = 0.85
 run_in = 0.05
 [[faults]]
 kind = "outer_spall"
