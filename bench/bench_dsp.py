@@ -45,7 +45,7 @@ def diagnose_rows(gear_plus_bearing, fs):
     assessment of every family)."""
     import tempfile
 
-    from epicycle.dsp.cli import diagnose
+    from epicycle.diagnose import diagnose
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         x, _ = gear_plus_bearing(np.random.default_rng(2), n=1_000_000, noise=0.1)

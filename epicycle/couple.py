@@ -110,7 +110,7 @@ def couple_files(combined, singles: dict, *, reference, channel=None, fs=None, k
     freqs = n_balls = None
     stated = {k: m.frequencies for k, m in meas.items() if m.frequencies}
     if gearbox is not None or teeth is not None:
-        from epicycle.dsp.cli import planetary_kinematics
+        from epicycle.diagnose import planetary_kinematics
         machine = planetary_kinematics(combined, meas["combined"], gearbox=gearbox, teeth=teeth,
                                        bearing=bearing, geometry=geometry, planets=planets,
                                        input_rpm=input_rpm, carrier_rpm=carrier_rpm)
@@ -206,7 +206,7 @@ def cmd_couple(args) -> int:
 
 
 def register(sub):
-    from epicycle.dsp.cli import _finite
+    from epicycle.diagnose import _finite
     p = sub.add_parser("couple", help="coupling measures of a combined-fault record against its "
                        "single-fault records")
     p.add_argument("combined", help="the combined-fault record")

@@ -39,6 +39,10 @@ MIX_ORDER = 2
 SHIFTS = tuple(round(s * d, 2) for d in np.arange(1.0, 5.0001, 0.05) for s in (1, -1))
 """Offsets of the shifted null catalogues, Hz: +/- 1-5 Hz in 0.05 Hz steps (162)."""
 
+REPORTED_SHIFTS = (1.7, -1.7, 3.1, -3.1)
+"""Offsets whose shifted-catalogue count fraction ``lines.json`` reports one by one (the
+offsets of the review that found the old accounting passing a wrong catalogue), Hz."""
+
 PERTURB = 0.02
 """Relative perturbation of the kinematics of the perturbed null catalogues."""
 
@@ -168,7 +172,10 @@ def line_evidence(single, healthy, others, bounds) -> dict:
     grid = np.arange(math.ceil(lo / tol), math.floor(hi / tol) + 1) * tol
     worst = max(shifted, key=shifted.get)
     out.update(shifted_count_fraction={"mean": round(float(np.mean(list(shifted.values()))), 4),
-                                       "max": round(float(shifted[worst]), 4), "max_name": worst},
+                                       "max": round(float(shifted[worst]), 4), "max_name": worst,
+                                       "at": {n: round(float(shifted[n]), 4) for n in
+                                              (f"shift {d:+.2f} Hz" for d in REPORTED_SHIFTS)
+                                              if n in shifted}},
                coverage=round(float(dc.near(grid, pos, tol).mean()), 4),
                lines_hz=[round(float(x), 4) for x in fo.frequencies],
                explained_hz=[round(float(x), 4) for x in fo.frequencies[dc.near(fo.frequencies,

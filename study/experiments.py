@@ -183,7 +183,7 @@ LOOP_CHANNELS = (("carrier_speed", "carrier"), ("sensor_top", "fixed"))
 def diagnosis(out: Path, workers: int = 2, operating: dict | None = None,
               record: dict | None = None) -> dict:
     """The diagnosis loop (module docstring): ``{case: {channel: outcome}}``."""
-    from epicycle.dsp.cli import diagnose
+    from epicycle.diagnose import diagnose
     op = {**LOOP_OPERATING, **(operating or {})}
     scen = build_loop(operating=op, record=record)
     res_dir = out / "diagnosis"

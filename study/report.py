@@ -326,10 +326,12 @@ def _evidence_section(descs, acc):
           "positions shifted by +/- 1-5 Hz (0.05 Hz steps), the kinematics perturbed by "
           f"+/- {cp.PERTURB:.0%} (outer race, cage, spin; those that move the family's "
           "primary lines), and the families of other fault kinds; p = (1 + #null >= "
-          "statistic) / (1 + nulls).  Shifted: the count fraction a shifted catalogue "
-          "explains (mean and worst offset).", "",
+          "statistic) / (1 + nulls).  Shifted: the count fraction of the fault-only lines a "
+          "shifted catalogue explains: the mean over the offsets, the largest at +/- 1.7 and "
+          "+/- 3.1 Hz, and the worst offset.", "",
           "| scenario | fault-only lines | explained | statistic | nulls: mean / q95 / max (which) "
-          "| p | shifted: mean / max (offset) | coverage |", "|---|---|---|---|---|---|---|---|"]
+          "| p | shifted: mean / at 1.7, 3.1 Hz / worst (offset) | coverage |",
+          "|---|---|---|---|---|---|---|---|"]
     for d in descs:
         e = acc.get(d["id"], {}).get("evidence")
         if e is None:
@@ -337,7 +339,8 @@ def _evidence_section(descs, acc):
         n, sh = e["null"], e["shifted_count_fraction"]
         md.append(f"| {d['id']} | {e['fault_only_lines']} | {e['explained']} | "
                   f"{e['statistic']:.3f} | {n['mean']:.3f} / {n['q95']:.3f} / {n['max']:.3f} "
-                  f"({n['max_name']}) | {e['p_value']:.4f} | {sh['mean']:.3f} / {sh['max']:.3f} "
+                  f"({n['max_name']}) | {e['p_value']:.4f} | {sh['mean']:.3f} / "
+                  f"{max(sh['at'].values(), default=0.0):.3f} / {sh['max']:.3f} "
                   f"({sh['max_name']}) | {e['coverage']:.3f} |")
     md.append("")
     return md

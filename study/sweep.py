@@ -194,7 +194,7 @@ def line_heights(path) -> dict:
 
 def analyse(spec: dict, points: list, results: Path, manifest: dict, out: Path) -> Path:
     """Write ``out/sweep.csv`` (one row per point) and the metric plot; return the CSV."""
-    from epicycle.dsp.cli import diagnose
+    from epicycle.diagnose import diagnose
     rows = []
     faults = []
     gear_dir = out / "points"

@@ -353,6 +353,8 @@ def _cases():
               "{csv}"], "the record itself"),
             (["{csv}", "--fs", "1e4", "--rpm", "1797", "--bearing", "6205", "--reference",
               "{short_csv}"], "same length"),
+            (["{csv}", "--fs", "1e4", "--rpm", "1797", "--bearing", "6205", "--reference",
+              "{csv_copy}"], "same samples"),
             (["{short_csv}", "--fs", "1e4", "--rpm", "1797", "--bearing", "6205"],
              "bins between them"),
             (["{huge_csv}", "--fs", "1e4", "--rpm", "1797", "--bearing", "6205"], "huge.csv"),
@@ -493,6 +495,7 @@ def files(tmp_path_factory):
     write_result(src / "result.h5", t=t, signals=sig, attrs=attrs)
     write_result(src / "result_b.h5", t=t, signals=sig, attrs={**attrs,
                                                                  "frequencies": {"f_c": 5.0}})
+    (src / "sig_copy.csv").write_text((src / "sig.csv").read_text())
     (src / "huge.csv").write_text("DE_time\n" + "\n".join(f"{v * 1e300:.6e}" for v in x))
     (src / "short.csv").write_text("DE_time\n" + "\n".join(f"{v:.6f}" for v in x[:500]))
     write_result(src / "partial.h5", t=t, signals=sig, attrs={**attrs, "complete": False})
@@ -536,7 +539,7 @@ def test_bad_input_is_refused_in_one_line_and_changes_nothing(case, files, tmp_p
               "npy2d": tmp_path / "two.npy", "txt": tmp_path / "signal.txt",
               "fake_h5": tmp_path / "fake.h5", "scenario": tmp_path / "s.toml",
               "result_b": tmp_path / "result_b.h5", "short_csv": tmp_path / "short.csv",
-              "huge_csv": tmp_path / "huge.csv",
+              "huge_csv": tmp_path / "huge.csv", "csv_copy": tmp_path / "sig_copy.csv",
               "config": tmp_path / "c.toml"}
     (tmp_path / "s.toml").write_text('base = "default"\n')
     if written is not None:

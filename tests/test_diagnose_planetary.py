@@ -13,7 +13,7 @@ import sys
 import pytest
 from conftest import ROOT
 
-from epicycle.dsp.cli import diagnose
+from epicycle.diagnose import diagnose
 from epicycle.study.scenarios import build_loop
 
 CASES = ("healthy", "healthy-b", "loc-inner", "loc-outer", "loc-ball", "lcomb-io")

@@ -15,7 +15,7 @@ import sys
 import pytest
 from conftest import CWRU
 
-from epicycle.dsp.cli import DETECTION_DB, diagnose
+from epicycle.diagnose import DETECTION_DB, diagnose
 
 pytestmark = pytest.mark.skipif(not CWRU.is_dir(), reason="shared/data/cwru is not present")
 

@@ -1,5 +1,9 @@
 """``epicycle diagnose FILE``: the benchmark pipeline on a measured signal.
 
+This module is the diagnosis's model-aware layer (gearbox files, the line catalogue);
+the signal processing it calls is :mod:`epicycle.dsp`, which knows nothing of the model
+(``tests/test_layers.py`` keeps it so).
+
 Two kinds of machine:
 
 * a fixed-axis bearing (inner race on the shaft, outer race fixed: the CWRU rig):
@@ -25,12 +29,13 @@ import json
 from pathlib import Path
 from typing import NamedTuple
 
-from epicycle.kinematics import CATALOGUE, bearing_frequencies
+import numpy as np
 
-from .bands import DETECTION_DB, LINE_DB, FaultSpec, assess_faults
-from .io import read_signal, resolve
-from .peaks import check_resolution
-from .pipeline import benchmark
+from epicycle.dsp.bands import DETECTION_DB, LINE_DB, FaultSpec, assess_faults
+from epicycle.dsp.io import read_signal, resolve
+from epicycle.dsp.peaks import check_resolution
+from epicycle.dsp.pipeline import benchmark
+from epicycle.kinematics import CATALOGUE, bearing_frequencies
 
 BEARINGS = CATALOGUE  # (ball diameter, pitch diameter, balls), shared with the model
 
@@ -213,6 +218,9 @@ def check_reference(path, meas, reference, rmeas, fs) -> None:
                          "of the same machine")
     resolve(fs, rmeas.fs, "fs", reference)
     n, m = meas.signal.size, rmeas.signal.size
+    if n == m and np.array_equal(meas.signal, rmeas.signal):
+        raise ValueError(f"--reference {reference} holds the same samples as {path}: a copy of the "
+                         "record is no healthy reference")
     if abs(n - m) > 0.01 * n:
         raise ValueError(f"--reference {reference} has {m} samples, {path} {n}: a reference of the "
                          "same length (within 1 %) is needed, so that both spectra have one grid")
@@ -402,7 +410,7 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
         "timings_s": {k: round(v, 3) for k, v in res.timings.items()},
     }
     if figures:
-        from .plots import plot_envelope_spectrum, plot_pipeline
+        from epicycle.dsp.plots import plot_envelope_spectrum, plot_pipeline
         folder = Path(figures)
         folder.mkdir(parents=True, exist_ok=True)
         stem = Path(path).stem
