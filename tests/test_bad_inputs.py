@@ -493,8 +493,9 @@ def files(tmp_path_factory):
     sig = {"carrier_speed": (np.sin(2 * np.pi * 50 * t), "rad/s", "test")}
     attrs = {"fs": 1e4, "complete": True, "frequencies": {"f_c": 4.0}}
     write_result(src / "result.h5", t=t, signals=sig, attrs=attrs)
-    write_result(src / "result_b.h5", t=t, signals=sig, attrs={**attrs,
-                                                                 "frequencies": {"f_c": 5.0}})
+    write_result(src / "result_b.h5", t=t, signals={"carrier_speed": (
+        1.1 * np.sin(2 * np.pi * 50 * t), "rad/s", "test")}, attrs={**attrs,
+                                                                    "frequencies": {"f_c": 5.0}})
     (src / "sig_copy.csv").write_text((src / "sig.csv").read_text())
     (src / "huge.csv").write_text("DE_time\n" + "\n".join(f"{v * 1e300:.6e}" for v in x))
     (src / "short.csv").write_text("DE_time\n" + "\n".join(f"{v:.6f}" for v in x[:500]))

@@ -103,5 +103,5 @@ def test_command_line_with_teeth_and_figures(loop, tmp_path):
     assert all((tmp_path / p.split("/")[-1]).exists() for p in res["figures"])
     bad = subprocess.run([sys.executable, "-m", "epicycle.cli", "diagnose", str(out / "loc-outer.h5"),
                           "--channel", "carrier_speed", "--teeth", "21", "33", "80", "--planets",
-                          "3"], capture_output=True, text=True, cwd=ROOT)
+                          "3", "--bearing", "6204"], capture_output=True, text=True, cwd=ROOT)
     assert bad.returncode == 2 and "ZR" in bad.stderr and "Traceback" not in bad.stderr

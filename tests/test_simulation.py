@@ -281,7 +281,7 @@ def test_fixed_sensor_and_measurement_noise(tmp_path):
     ({"angle": 1.0}, "sensors\\[0\\].name = None"),
     ({"name": "a b", "angle": 1.0}, "must be an identifier"),
     ({"name": "s", "angle": 1.0, "width": 7.0}, "width = 7.0: must be in"),
-    ({"name": "s", "angle": 1.0, "mass": 0.0}, "mass = 0.0: must be > 0"),
+    ({"name": "s", "angle": 1.0, "mass": 0.0}, r"mass = 0.0: must be in \[0.001, 100000\] kg"),
     ({"name": "s", "angle": 1.0, "gain": 2.0}, "unknown key"),
 ])
 def test_bad_sensors_are_refused_by_name(sensor, match):
