@@ -397,7 +397,6 @@ def couple(combined, singles: dict, healthy, positions: dict, *, fs: float,
     if "coherence" in measures:
         if nperseg is None:
             nperseg = 1 << int(np.floor(np.log2(max(c.size / 4, 8))))
-            noverlap = nperseg // 2 if noverlap is None else noverlap
         noverlap = nperseg // 2 if noverlap is None else noverlap
         vals = {}
         for k, f in uniq.items():

@@ -165,9 +165,7 @@ class ShipVariants(WorkerPlugin):
             return
         root = generated_dir()
         root.mkdir(parents=True, exist_ok=True)
-        import json
-
-        from epicycle.codegen.cache import attach
+        from epicycle.codegen.cache import attach, read_meta
         for module, blob in self.blobs.items():
             if not (root / module / "meta.json").exists():
                 tmp = root / f".ship-{module}-{os.getpid()}"
@@ -180,7 +178,7 @@ class ShipVariants(WorkerPlugin):
                     shutil.rmtree(tmp, ignore_errors=True)   # another process was first
             # the client's source keys name this module here too (a worker with other
             # sources computes another key and builds its own)
-            meta = json.loads((root / module / "meta.json").read_text())
+            meta = read_meta(root / module)
             for key in meta.get("source_keys", []):
                 attach(key, module, root / module)
 
