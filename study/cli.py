@@ -82,7 +82,9 @@ def cmd_study(args) -> int:
         "scenarios": f"{len(scen)} + {len(real)} realisations ({len(failed)} failed)",
         "workers": args.scheduler or f"LocalCluster, {args.workers} processes",
         "build + simulation wall time": f"{t_sim:.1f} s"})
-    print(f"study: {len(scen) - len(failed)}/{len(scen)} scenarios complete in {t_sim:.1f} s; "
+    total = len(scen) + len(real)
+    print(f"study: {total - len(failed)}/{total} scenarios complete ({len(real)} of them "
+          f"realisations) in {t_sim:.1f} s; "
           f"report {path} written in {time.perf_counter() - t1:.1f} s; total "
           f"{time.perf_counter() - t0:.1f} s")
     for k, v in failed.items():
