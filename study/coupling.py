@@ -13,7 +13,9 @@ nothing of the model.  Definitions and measured results: docs/lines.md, section 
   offset of :data:`SHIFTS` (+/- 1-5 Hz in 0.1 Hz steps), the catalogue rebuilt with the
   kinematics perturbed by +/- :data:`PERTURB` (outer-race speed, cage factor and spin
   factor, each way and together: 26 sets), and the families of other fault kinds at the
-  same kinematics (every other single fault of the study and the three tooth cracks).
+  same kinematics (every other single fault of the study and the three tooth cracks);
+  a null that holds every primary line of the fault's family contains the true
+  catalogue and is left out.
 * **Realisations** (study/scenarios.py ``describe_realisations``): cage phase, spall
   positions and waviness phases drawn per realisation, three operating points; each
   record analysed with :data:`NOISE_SEEDS` noise seeds at :data:`NOISE_SNR_DB` and
@@ -119,10 +121,11 @@ def null_positions(freqs: dict, n_balls: int, faults, others, bounds, *, tol: fl
     out = {f"shift {d:+.2f} Hz": pos + d for d in shifts}
 
     def wrong(other_cat, other_fam):
-        # a catalogue whose primary lines are the family's own (a perturbation the family
-        # does not depend on, a kind at the same positions) is the true one, not a null
-        p = _primary(other_cat, other_fam)
-        return p.size == 0 or not (np.all(dc.near(p, own, tol)) and np.all(dc.near(own, p, tol)))
+        # a wrong catalogue misses at least one of the family's primary lines: one that
+        # holds them all (a perturbation the family does not depend on, a kind at the same
+        # positions, or a superset such as the outer spall's lattice for an outer waviness
+        # of order n_b) contains the true catalogue and would win by its coverage alone
+        return not np.all(dc.near(own, evidence_positions(other_cat, other_fam), tol))
 
     steps = (1 - perturb, 1.0, 1 + perturb)
     for s in steps:

@@ -175,6 +175,10 @@ def test_null_catalogues_exclude_the_true_one():
     wavy = [{"kind": "inner_waviness", "planet": 1, "order": 20, **WAVINESS_SINGLE}]
     nulls = null_positions(fr, nb, inner, [wavy] + tooth_cracks(), Bounds(), tol=0.125)
     assert "kind inner_waviness" not in nulls and "kind sun_tooth_crack" in nulls
+    # a superset: every line of the outer waviness of order n_b = 8 lies on the outer
+    # spall's lattice, so the spall is no wrong catalogue for it
+    o8 = [{"kind": "outer_waviness", "planet": 1, "order": 8, **WAVINESS_SINGLE}]
+    assert "kind outer_spall" not in null_positions(fr, nb, o8, [outer], Bounds(), tol=0.125)
 
 
 def test_inner_family_carries_its_mesh_mixing():
