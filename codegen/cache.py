@@ -54,8 +54,30 @@ def source_files() -> dict[str, Path]:
     return files
 
 
+def source_digest(path: Path) -> str:
+    """SHA-256 of what a source file means to the generated code: for Python, its syntax
+    tree without docstrings, bare string statements and comments (an edit of the prose
+    rebuilds and re-derives nothing); any other file (templates, C), its bytes."""
+    data = Path(path).read_bytes()
+    if Path(path).suffix == ".py":
+        import ast
+        try:
+            tree = ast.parse(data)
+        except SyntaxError:   # hashed as bytes: the build reports the error itself
+            return hashlib.sha256(data).hexdigest()
+        for node in ast.walk(tree):
+            for field in ("body", "orelse", "finalbody"):
+                body = getattr(node, field, None)
+                if isinstance(body, list) and body:
+                    kept = [b for b in body if not (isinstance(b, ast.Expr) and isinstance(
+                        b.value, ast.Constant) and isinstance(b.value.value, str))]
+                    setattr(node, field, kept or [ast.Pass()])
+        data = ast.dump(tree, include_attributes=False).encode()
+    return hashlib.sha256(data).hexdigest()
+
+
 def file_hashes() -> dict[str, str]:
-    return {k: hashlib.sha256(p.read_bytes()).hexdigest() for k, p in source_files().items()}
+    return {k: source_digest(p) for k, p in source_files().items()}
 
 
 def variant_hash(options: dict, hashes: dict | None = None, cse: bool = True) -> str:

@@ -612,6 +612,29 @@ def test_a_new_file_under_model_changes_the_key(tmp_path, monkeypatch):
     assert variant_name(opts, True, h2)[1] != before
 
 
+def test_prose_edits_keep_the_key_and_code_edits_change_it(tmp_path):
+    """The source key hashes a Python file's syntax tree without docstrings, bare string
+    statements and comments: a docstring or comment edit of a real model file keeps it;
+    a change of one number in the code does not; templates hash as bytes."""
+    from epicycle.codegen.cache import source_digest
+    src = (ROOT / "model" / "faults.py").read_text()
+    base = tmp_path / "a.py"
+    base.write_text(src)
+    h = source_digest(base)
+    prose = tmp_path / "b.py"
+    prose.write_text(src.replace('"""', '"""Edited prose. ', 1).replace("\n", "\n# a comment\n", 3)
+                     .replace("(eqs. 20-22).", "(equations 20 to 22)."))
+    assert prose.read_text() != src and source_digest(prose) == h
+    code = tmp_path / "c.py"
+    assert "lo=0.0" in src
+    code.write_text(src.replace("lo=0.0", "lo=0.5", 1))
+    assert source_digest(code) != h
+    t1, t2 = tmp_path / "k.c.j2", tmp_path / "l.c.j2"
+    t1.write_text("/* a */ x")
+    t2.write_text("/* b */ x")
+    assert source_digest(t1) != source_digest(t2)
+
+
 @pytest.mark.slow
 def test_an_edit_the_variant_does_not_use_is_not_recompiled(tmp_path, monkeypatch):
     """After an edit of model/gear_faults.py a variant without gear faults is derived
