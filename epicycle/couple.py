@@ -76,8 +76,8 @@ def couple_files(combined, singles: dict, *, reference, channel=None, fs=None, k
     """The coupling measures of files (the ``--json`` output); see the module docstring."""
     from epicycle.dsp import coupling as dc
     from epicycle.dsp.io import read_signal, resolve
-    from epicycle.dsp.pipeline import benchmark
     from epicycle.lines import catalogue, fault_signatures
+    from epicycle.study.analysis import envelope
     from epicycle.study.coupling import evidence_positions, family_name
     kinds = dict(kinds or {})
     if not singles:
@@ -157,8 +157,8 @@ def couple_files(combined, singles: dict, *, reference, channel=None, fs=None, k
         positions[name] = evidence_positions(cat, fam)
         described[name] = {"file": str(path), "family": fam, "positions": int(positions[name].size)}
 
-    def env(x):
-        return benchmark(x, fs=fs, lp=False, med=False, band=None).envelope
+    def env(x):   # the study's pipeline, one definition
+        return envelope(x, fs)
 
     res = dc.couple(env(meas["combined"].signal),
                     {nm: env(meas[f"single {nm}"].signal) for nm in singles},
