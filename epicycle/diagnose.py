@@ -105,8 +105,6 @@ def planetary_kinematics(path, meas, *, gearbox, teeth, bearing, geometry, plane
             for sec, k in (("gearbox", "z_sun"), ("gearbox", "z_planet"), ("gearbox", "z_ring"),
                            ("bearing", "catalogue"), ("model", "planets")):
                 a, b = rec.get(sec, {}).get(k), sc.data.get(sec, {}).get(k)
-                if sec == "model" and a is None:
-                    a = 3
                 if a is not None and a != b:
                     raise ValueError(f"{path} was recorded on a gearbox with {sec}.{k} = {a!r}; "
                                      f"--gearbox {gearbox} says {b!r}")
@@ -120,9 +118,7 @@ def planetary_kinematics(path, meas, *, gearbox, teeth, bearing, geometry, plane
             raise ValueError("a planetary diagnosis needs --gearbox SCENARIO.toml, or --teeth ZS ZP "
                              "ZR with --bearing (or --geometry) and --planets")
         check_teeth(teeth, planets)
-        if bearing is None and geometry is None:
-            raise ValueError("--teeth needs the planet bearing: --bearing NAME "
-                             f"({sorted(BEARINGS)}) or --geometry D_BALL D_PITCH N_BALLS")
+        check_bearing_given(bearing, geometry, "--teeth needs the planet bearing")
         zs, zp, zr = teeth
         d_ball, d_pitch, n_balls = geometry if geometry is not None else _catalogue(bearing)
         alpha = 0.0
@@ -212,8 +208,7 @@ def check_reference(path, meas, reference, rmeas, fs) -> None:
     """A healthy reference is a claim about the same machine: another record (not the
     record itself) at the same sampling rate, of the same length within 1 %, and, where
     both files state them, at the same operating point of the same gearbox and bearing."""
-    from pathlib import Path as _P
-    if _P(path).resolve() == _P(reference).resolve():
+    if Path(path).resolve() == Path(reference).resolve():
         raise ValueError(f"--reference {reference} is the record itself: give a healthy record "
                          "of the same machine")
     resolve(fs, rmeas.fs, "fs", reference)
@@ -277,19 +272,22 @@ def check_mode(*, gearbox, teeth, bearing, geometry, planets, rpm, input_rpm, ca
                 raise ValueError(f"{flag} is an argument of a planetary diagnosis: give "
                                  "--gearbox SCENARIO.toml or --teeth ZS ZP ZR (with --bearing "
                                  "and --planets) too")
-        if bearing is None and geometry is None:
-            raise ValueError("a fixed-axis diagnosis needs the bearing: --bearing NAME "
-                             f"({sorted(BEARINGS)}) or --geometry D_BALL D_PITCH N_BALLS")
+        check_bearing_given(bearing, geometry, "a fixed-axis diagnosis needs the bearing")
         return False
     if gearbox is not None:
         if geometry is not None:
             raise ValueError(f"--geometry: {gearbox} states the planet bearing; drop --geometry")
         return True
-    if bearing is None and geometry is None:
-        raise ValueError("--teeth needs the planet bearing: --bearing NAME "
-                         f"({sorted(BEARINGS)}) or --geometry D_BALL D_PITCH N_BALLS")
+    check_bearing_given(bearing, geometry, "--teeth needs the planet bearing")
     check_teeth(teeth, planets)
     return True
+
+
+def check_bearing_given(bearing, geometry, what: str) -> None:
+    """No silent default bearing: ``--bearing`` or ``--geometry`` must be given."""
+    if bearing is None and geometry is None:
+        raise ValueError(f"{what}: --bearing NAME ({sorted(BEARINGS)}) or --geometry D_BALL "
+                         "D_PITCH N_BALLS")
 
 
 def check_teeth(teeth, planets) -> None:
