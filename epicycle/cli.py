@@ -141,7 +141,8 @@ def make_parser() -> argparse.ArgumentParser:
 def _extensions():
     """Subcommands contributed by later pipeline stages (simulation, dsp, study)."""
     out = []
-    for modname in ("epicycle.simulation.cli", "epicycle.diagnose", "epicycle.couple",
+    for modname in ("epicycle.simulation.cli", "epicycle.simulation.mesh_stiffness",
+                    "epicycle.diagnose", "epicycle.couple",
                     "epicycle.study.cli", "epicycle.study.sweep"):
         try:
             mod = __import__(modname, fromlist=["register"])

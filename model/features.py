@@ -291,6 +291,20 @@ class FeatureKind:
         """Add the site's terms to the model's components; the terms."""
         raise NotImplementedError  # pragma: no cover - abstract
 
+    def tables(self, site: FaultSite, options) -> list:
+        """Runtime tables the site's terms read (:class:`~epicycle.model.assembly.TableInfo`),
+        registered by :meth:`attach` through ``handles.add_table`` in this order; none by
+        default."""
+        return []
+
+    def table_values(self, site: FaultSite, values: dict | None, options, spec: dict,
+                     model_values: dict) -> list:
+        """Values of :meth:`tables` for one scenario, same order: ``values`` are the
+        resolved keys (``None``: the variant carries the site, the scenario has no such
+        fault: tables that switch it off), ``spec`` the scenario's sections, ``model_values``
+        the model's parameter values (``psi_i``, ``Z_s``, ...)."""
+        return []
+
 
 _REGISTRY: dict[str, FeatureKind] = {}
 _DISCOVERED = False

@@ -31,7 +31,29 @@ the stiffness, not a potential.  The mesh stiffness outputs ``k_sp<i>``/``k_rp<i
 of a crack as a stiffness loss over one tooth's engagement follows Chaari, Fakhfakh &
 Haddar (2009), Eur. J. Mech. A 28, 461-468, and the planetary crack studies built on
 it (e.g. Liang, Zuo & Pandey 2014, Mech. Mach. Theory 76, 20-38), in their simplest
-form: a constant fraction, not a crack-depth-dependent potential-energy integral.
+form: a constant fraction.
+
+**Geometric form.**  With ``depth_ratio`` (and ``crack_angle``) instead of
+``stiffness_loss``, the crack is a root crack of that depth and angle
+(:class:`~epicycle.model.tooth_stiffness.Crack`): the factor on each mesh is the ratio of
+the cracked to the healthy potential-energy mesh stiffness
+(:func:`~epicycle.model.tooth_stiffness.crack_ratio`) over the cracked tooth's passage
+(``epsilon`` tooth periods, through the pitch point at ``u = w/2``), 1 elsewhere.  It is a
+runtime table over one revolution of the cracked gear relative to the carrier
+(:data:`CRACK_TABLE_SIZE` points), read at ``u / 2 pi``; every variant's crack term is
+
+    ``(1 - L Spall(u, w, taper)) * Table(u / 2 pi, k)``
+
+with ``L = 0`` in the geometric form and a table of ones in the constant form (exactly
+the constant-loss window).  The ratio comes from the gears' geometry whatever
+``[mesh] stiffness`` says (with ``"geometry"`` the product is the cracked mesh's
+potential-energy stiffness; with the square wave it applies the geometry's fractional
+loss to it).  The passage is placed by the kinematic relation between the cracked gear's
+rotation and the mesh position (planet: the rolling relations with zero initial angles,
+exact up to the elastic deflections, about 1e-4 of a tooth period).  A planet tooth
+meets the sun and the ring on opposite flanks; the crack is applied to both meshes as a
+crack of the loaded side (for the mesh in which it is on the compression side, where a
+closed crack carries load, this overstates the loss).
 """
 
 from __future__ import annotations
@@ -42,9 +64,13 @@ from dataclasses import dataclass
 import sympy as sp
 
 from .features import FeatureError, FeatureKind, Key, register
-from .symbols import ParamInfo, Spall, param
+from .symbols import ParamInfo, Spall, Table, param
 
 GEARS = ("sun", "planet", "ring")
+CRACK_TABLE_SIZE = 4096
+"""Points of a geometric crack's table over one revolution of the cracked gear relative
+to the carrier (47 per ring tooth period of the default 87-tooth ring; Catmull-Rom
+between them)."""
 
 
 @dataclass(frozen=True)
@@ -78,8 +104,9 @@ class CrackTerm:
 
     kind = "tooth_crack"
 
-    def __init__(self, prefix: str, gear: str, tex_label: str = ""):
+    def __init__(self, prefix: str, gear: str, tex_label: str = "", tables=None):
         self.prefix, self.gear, self.tex_label = prefix, gear, tex_label
+        self.tables = dict(tables or {})   # mesh kind ("sun"/"ring") -> runtime table index
         self.name = f"{prefix}"
         self.params: dict[str, ParamInfo] = {}
         self.loss = self._p("loss", "1", f"{gear} tooth crack: fraction of mesh stiffness lost "
@@ -109,8 +136,13 @@ class CrackTerm:
         return psi + side - (mesh.planet.th - c + self.start) + w
 
     def factor(self, mesh):
-        """The mesh-stiffness factor ``1 - L Spall(u, w, taper)`` (dimensionless)."""
-        return 1 - self.loss * Spall(self.tooth_angle(mesh), self.width, self.taper)
+        """The mesh-stiffness factor ``(1 - L Spall(u, w, taper)) Table(u / 2 pi, k)``
+        (dimensionless; module docstring)."""
+        u = self.tooth_angle(mesh)
+        f = 1 - self.loss * Spall(u, self.width, self.taper)
+        if mesh.kind in self.tables:
+            f = f * Table(u / (2 * sp.pi), sp.Integer(self.tables[mesh.kind]))
+        return f
 
 
 @register
@@ -126,7 +158,15 @@ class ToothCrack(FeatureKind):
     keys = (Key("gear", str, "", "the cracked gear", choices=GEARS, structural=True,
                 default="sun"),
             Key("stiffness_loss", float, "1", "fraction of the mesh stiffness lost while the "
-                "cracked tooth is in mesh", lo=0.0, hi=1.0, lo_open=True, hi_open=True),
+                "cracked tooth is in mesh (the constant form; or give depth_ratio)",
+                default=None, lo=0.0, hi=1.0, lo_open=True, hi_open=True),
+            Key("depth_ratio", float, "1", "crack depth over the tooth's half-thickness at the "
+                "root (the geometric form, a potential-energy root crack: Tian 2004, Wu, Zuo & "
+                "Parey 2008; or give stiffness_loss)", default=None, lo=0.0, hi=1.0,
+                lo_open=True),
+            Key("crack_angle", float, "rad", "angle between the root crack and the tooth's "
+                "centreline (geometric form)", default=math.radians(45.0), lo=0.0,
+                hi=math.pi / 2, lo_open=True, hi_open=True),
             Key("width", float, "rad", "window width in the cracked gear's rotation relative "
                 "to the carrier; default one tooth's mesh period 2 pi / Z of that gear",
                 default=None, lo=0.0, lo_open=True, hi=2 * math.pi),
@@ -169,6 +209,10 @@ class ToothCrack(FeatureKind):
         return out
 
     def check(self, values, ctx):
+        if (values.get("stiffness_loss") is None) == (values.get("depth_ratio") is None):
+            raise FeatureError("stiffness_loss", values.get("stiffness_loss"),
+                               "or depth_ratio: give exactly one (a constant loss, or a root "
+                               "crack of that depth over the root half-thickness)")
         z = ctx.teeth.get(values["gear"])
         if z is not None and values["width"] >= 2 * math.pi / z * 3:
             raise FeatureError("width", values["width"], f"must be below three tooth periods "
@@ -196,11 +240,51 @@ class ToothCrack(FeatureKind):
         if values is None:   # the variant carries the term, the scenario no crack: factor 1
             return {f"{pre}_loss": 0.0, f"{pre}_width": 0.1, f"{pre}_start": 0.0,
                     f"{pre}_taper": 0.0}
-        return {f"{pre}_loss": values["stiffness_loss"], f"{pre}_width": values["width"],
+        loss = values["stiffness_loss"] if values.get("stiffness_loss") is not None else 0.0
+        return {f"{pre}_loss": loss, f"{pre}_width": values["width"],
                 f"{pre}_start": values["start"], f"{pre}_taper": values["taper"]}
 
+    @staticmethod
+    def _sides(site):
+        """The meshes the site's crack acts on: ``(mesh kind, cracked gear is gear 1 or 2 of
+        that pair)`` (gear 1 is the sun of a sun-planet and the planet of a ring-planet)."""
+        return {"sun": [("sun", 1)], "ring": [("ring", 2)],
+                "planet": [("sun", 2), ("ring", 1)]}[site.part]
+
+    def tables(self, site, options):
+        from .assembly import TableInfo
+        pre = self.prefix(site)
+        return [TableInfo(f"{pre}_{kind}_table", CRACK_TABLE_SIZE, "1",
+                          f"{site.part} tooth crack: factor on the {kind}-planet mesh stiffness "
+                          f"over one revolution of the {site.part} relative to the carrier")
+                for kind, _ in self._sides(site)]
+
+    def table_values(self, site, values, options, spec, model_values):
+        import numpy as np
+        n = CRACK_TABLE_SIZE
+        if values is None or values.get("depth_ratio") is None:
+            return [np.ones(n) for _ in self._sides(site)]
+        from .reference import mesh_gears, planet_bore_radius
+        from .tooth_stiffness import Crack, crack_ratio, path_of_contact
+        gears = mesh_gears(spec, planet_bore_radius(spec))
+        crack = Crack(values["depth_ratio"], values["crack_angle"])
+        z = gears[site.part].teeth
+        u = 2 * math.pi * np.arange(n) / n
+        x = np.mod(u - values["width"] / 2 + math.pi, 2 * math.pi) - math.pi  # past the pitch point
+        out = []
+        for kind, on in self._sides(site):
+            g1, g2 = (gears["sun"], gears["planet"]) if kind == "sun" else \
+                (gears["planet"], gears["ring"])
+            path = path_of_contact(g1, g2)
+            s_pitch = (g1.r_base * math.tan(g1.pressure_angle) - path.start) / path.base_pitch
+            out.append(crack_ratio(g1, g2, crack, on, x * z / (2 * math.pi) + s_pitch,
+                                   float(spec["mesh"].get("smoothing", 0.04))))
+        return out
+
     def attach(self, site, handles, options):
-        term = CrackTerm(self.prefix(site), site.part, self.tex_label(site))
+        idx = {kind: handles.add_table(info)
+               for (kind, _), info in zip(self._sides(site), self.tables(site, options))}
+        term = CrackTerm(self.prefix(site), site.part, self.tex_label(site), idx)
         for mesh in handles.meshes:
             hit = (site.part == "sun" and mesh.kind == "sun") \
                 or (site.part == "ring" and mesh.kind == "ring") \

@@ -152,6 +152,17 @@ class Handles:
     load: Body | None = None
     bearings: list = field(default_factory=list)
     meshes: list = field(default_factory=list)
+    tables: list = field(default_factory=list)
+    """The model's runtime tables (:class:`~epicycle.model.assembly.TableInfo`), in order."""
+
+    def add_table(self, info) -> int:
+        """Register a runtime table a kind's term reads (``Table(s, k)``); its index ``k``.
+        The kind's :meth:`~epicycle.model.features.FeatureKind.table_values` gives its
+        values, in the order of :meth:`~epicycle.model.features.FeatureKind.tables`."""
+        if any(t.name == info.name for t in self.tables):
+            raise ModelError(f"table {info.name!r} registered twice")
+        self.tables.append(info)
+        return len(self.tables) - 1
 
 
 def build(options: ModelOptions | None = None) -> System:
@@ -266,7 +277,7 @@ def build(options: ModelOptions | None = None) -> System:
     if load is not None:
         comps.append(TorsionalCoupling("output_shaft", carrier, load, P("k_out"), P("c_out")))
         comps.append(LoadTorque("load_torque", load, P("T_load"), P("c_load")))
-    handles = Handles(sun, ring, carrier, planets, motor, load, bearings, meshes)
+    handles = Handles(sun, ring, carrier, planets, motor, load, bearings, meshes, tables)
     for site in o.faults:   # each registered kind adds its own terms
         features.get(site.kind).attach(site, handles, o)
     system = System(frame, comps, tables=tables, name=f"planetary_{o.tag}", options=o.as_dict())

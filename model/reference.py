@@ -12,6 +12,7 @@ All values SI.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -95,18 +96,19 @@ DEFAULT_SOURCES = {
 }
 
 
-def contact_ratio(z1, z2, internal, module, alpha):
-    """Transverse contact ratio of a standard (addendum = module) spur pair."""
+def contact_ratio(z1, z2, internal, module, alpha, addendum=1.0):
+    """Transverse contact ratio of a standard spur pair (no profile shift) whose addendum
+    is ``addendum`` modules (the involute formula)."""
     r1, r2 = module * z1 / 2, module * z2 / 2
     rb1, rb2 = r1 * math.cos(alpha), r2 * math.cos(alpha)
-    ra1 = r1 + module
+    ra1 = r1 + addendum * module
     pb = math.pi * module * math.cos(alpha)
     if internal:  # z2 is the internal (ring) gear, addendum inwards
-        ra2 = r2 - module
+        ra2 = r2 - addendum * module
         a = r2 - r1
         return (math.sqrt(ra1 ** 2 - rb1 ** 2) - math.sqrt(ra2 ** 2 - rb2 ** 2)
                 + a * math.sin(alpha)) / pb
-    ra2 = r2 + module
+    ra2 = r2 + addendum * module
     a = r1 + r2
     return (math.sqrt(ra1 ** 2 - rb1 ** 2) + math.sqrt(ra2 ** 2 - rb2 ** 2)
             - a * math.sin(alpha)) / pb
@@ -139,6 +141,54 @@ def mesh_stiffness_table(size, k_single, contact, smooth=0.04):
     # double contact on [0, double), rising edge at s = 0 (= 1), falling at s = double
     d = ramp(s) - ramp(s - double) + ramp(s - 1.0)
     return k_single * (1.0 + d)
+
+
+GEOMETRY_DEFAULTS = {"addendum_coefficient": 1.0, "dedendum_coefficient": 1.25,
+                     "fillet_radius_coefficient": 0.38, "youngs_modulus": 2.06e11,
+                     "poisson_ratio": 0.3, "sun_bore_radius": 0.01}
+"""``[gearbox]`` keys of the tooth geometry (``[mesh] stiffness = "geometry"``): ISO 53
+basic rack profile A (addendum 1 m, dedendum 1.25 m, root fillet 0.38 m), steel (ISO
+6336-1's E = 206 GPa, nu = 0.3) and the sun's bore (a 20 mm input shaft), m."""
+
+
+def mesh_gears(spec: dict, planet_bore: float) -> dict:
+    """The :class:`~epicycle.model.tooth_stiffness.Gear` records of a gearbox spec (sun,
+    planet, ring); ``planet_bore`` (m) is the planet's bore, the bearing's outer-race seat."""
+    from .tooth_stiffness import Gear
+    g = {**GEOMETRY_DEFAULTS, **spec["gearbox"]}
+    common = dict(module=g["module"], pressure_angle=g["pressure_angle"],
+                  face_width=g["face_width"], addendum=g["addendum_coefficient"],
+                  dedendum=g["dedendum_coefficient"], fillet=g["fillet_radius_coefficient"],
+                  youngs_modulus=g["youngs_modulus"], poisson_ratio=g["poisson_ratio"])
+    return {"sun": Gear(g["z_sun"], bore_radius=g["sun_bore_radius"], **common),
+            "planet": Gear(g["z_planet"], bore_radius=planet_bore, **common),
+            "ring": Gear(g["z_ring"], internal=True, **common)}
+
+
+def planet_bore_radius(spec: dict) -> float:
+    """Radius of the planet's bore, m: the bearing's outer race (pitch radius plus half a
+    ball) plus a ~2.2 mm race wall, at most 0.9 of the planet's pitch radius."""
+    geo = bearing_geometry(spec["bearing"])
+    r_p = spec["gearbox"]["module"] * spec["gearbox"]["z_planet"] / 2
+    return min(0.5 * (geo.d_pitch + geo.d_ball) + 2.2e-3, 0.9 * r_p)
+
+
+@functools.lru_cache(maxsize=32)
+def _geometry_curves(sun, planet, ring, size, smoothing):
+    from .tooth_stiffness import mesh_stiffness
+    return (mesh_stiffness(sun, planet, size, "sun-planet", smoothing=smoothing),
+            mesh_stiffness(planet, ring, size, "ring-planet", smoothing=smoothing))
+
+
+def geometry_mesh_stiffness(spec: dict, size: int = 256):
+    """Potential-energy mesh stiffness of the sun-planet and ring-planet meshes of a spec
+    (:mod:`epicycle.model.tooth_stiffness`), ``(sun_planet, ring_planet)``
+    :class:`~epicycle.model.tooth_stiffness.MeshStiffness``, each pair's engagement ramped
+    over ``[mesh] smoothing`` cycles as the square wave's; computed once per geometry and
+    table size in a process (about 0.2 s)."""
+    gears = mesh_gears(spec, planet_bore_radius(spec))
+    smooth = float(spec.get("mesh", {}).get("smoothing", 0.04))
+    return _geometry_curves(gears["sun"], gears["planet"], gears["ring"], int(size), smooth)
 
 
 DEFAULT_SPEC = {
@@ -198,7 +248,7 @@ def gearbox_values(spec: dict, planets: int = 3, table_size: int = 256, mesh_mod
     r_s, r_p, r_r = mod * zs / 2, mod * zp / 2, mod * zr / 2
     r_c = r_s + r_p
     geo = bearing_geometry(b)
-    bore_r = min(0.5 * (geo.d_pitch + geo.d_ball) + 2.2e-3, 0.9 * r_p)  # race wall ~2.2 mm
+    bore_r = planet_bore_radius(spec)
     v = {}
     v["m_s"] = math.pi * r_s ** 2 * face * rho
     v["I_s"] = 0.5 * v["m_s"] * r_s ** 2
@@ -231,10 +281,13 @@ def gearbox_values(spec: dict, planets: int = 3, table_size: int = 256, mesh_mod
     v["k_spr"] = v["m_spr"] * (2 * math.pi * b.get("sprung_frequency", 6000.0)) ** 2
     v["c_spr"] = 2 * b.get("sprung_damping_ratio", 0.05) * math.sqrt(v["k_spr"] * v["m_spr"])
     k_single = m.get("single_pair_stiffness", 14e9 * face)
-    eps_sp = contact_ratio(zs, zp, False, mod, alpha)
-    eps_rp = contact_ratio(zp, zr, True, mod, alpha)
+    ha = g.get("addendum_coefficient", 1.0)
+    eps_sp = contact_ratio(zs, zp, False, mod, alpha, ha)
+    eps_rp = contact_ratio(zp, zr, True, mod, alpha, ha)
     tables = []
-    if m["stiffness"] == "square-wave":
+    if m["stiffness"] == "geometry":
+        tables = [c.stiffness.copy() for c in geometry_mesh_stiffness(spec, table_size)]
+    elif m["stiffness"] == "square-wave":
         smooth = m.get("smoothing", 0.04)
         tables = [mesh_stiffness_table(table_size, k_single, eps_sp, smooth),
                   mesh_stiffness_table(table_size, k_single, eps_rp, smooth)]

@@ -28,7 +28,8 @@ from epicycle.model.features import Context, FeatureError
 from epicycle.model.frame import OMEGA_MODES
 from epicycle.model.hertz import CATALOGUE, BallBearingGeometry
 from epicycle.model.planetary import OPTION_RANGES, ModelOptions
-from epicycle.model.reference import bearing_geometry, contact_ratio, gearbox_values
+from epicycle.model.reference import (GEOMETRY_DEFAULTS, bearing_geometry, contact_ratio,
+                                      gearbox_values, geometry_mesh_stiffness)
 
 from .integrate import INTEGRATORS  # one list of integrators
 
@@ -53,7 +54,10 @@ SCHEMA = {
                 "mesh_damping_ratio": _NUM, "support_stiffness": _NUM,
                 "support_damping_ratio": _NUM, "ring_torsional_stiffness": _NUM,
                 "carrier_mass": _NUM, "carrier_inertia": _NUM, "housing_mass": _NUM,
-                "housing_stiffness": _NUM, "housing_damping_ratio": _NUM},
+                "housing_stiffness": _NUM, "housing_damping_ratio": _NUM,
+                "addendum_coefficient": _NUM, "dedendum_coefficient": _NUM,
+                "fillet_radius_coefficient": _NUM, "youngs_modulus": _NUM,
+                "poisson_ratio": _NUM, "sun_bore_radius": _NUM},
     "mesh": {"stiffness": str, "single_pair_stiffness": _NUM, "smoothing": _NUM,
              "sun_planet": list, "ring_planet": list, "sun_ring_phase": _NUM},
     "bearing": {"catalogue": str, "d_ball": _NUM, "d_pitch": _NUM, "n_balls": int,
@@ -68,6 +72,52 @@ SCHEMA = {
                    "noise_snr_db": _NUM, "seed": int, "allow_aliasing": bool},
     "parameters": None,  # raw model parameters, SI
 }
+MESH_STIFFNESS = ("square-wave", "geometry", "table", "constant")
+"""``[mesh] stiffness``: the contact-ratio square wave, the potential-energy stiffness of
+the gears' geometry (:mod:`epicycle.model.tooth_stiffness`), a user table, a constant."""
+
+
+def _check_tooth_geometry(data, err):
+    """The ``[gearbox]`` tooth-geometry keys (model/reference.py GEOMETRY_DEFAULTS): their
+    ranges (:func:`_check_tooth_ranges`), and with ``stiffness = "geometry"`` the geometry
+    itself (a tooth that comes to a point, a fillet that does not fit, interference),
+    before anything is built."""
+    g = {**GEOMETRY_DEFAULTS, **data["gearbox"]}
+    if data["mesh"].get("stiffness") == "geometry":
+        from epicycle.model.tooth_stiffness import GeometryError
+        try:
+            geometry_mesh_stiffness({"gearbox": data["gearbox"], "bearing": data["bearing"]}, 16)
+        except (GeometryError, ValueError) as e:
+            named = [k for k in GEOMETRY_DEFAULTS if k in str(e)]
+            key = f"gearbox.{named[0]}" if named else "gearbox.z_sun, z_planet, z_ring, module"
+            value = g[named[0]] if named else "..."
+            err(key, value, f"gives no potential-energy mesh stiffness (mesh.stiffness = "
+                f"\"geometry\"): {e}")
+
+
+def _check_tooth_ranges(data, err):
+    """Ranges of the tooth-geometry keys (they also set the square wave's contact ratio)."""
+    g = {**GEOMETRY_DEFAULTS, **data["gearbox"]}
+    if not 0.5 <= g["addendum_coefficient"] <= 1.5:
+        err("gearbox.addendum_coefficient", g["addendum_coefficient"],
+            "must be in [0.5, 1.5] modules")
+    if not g["addendum_coefficient"] < g["dedendum_coefficient"] <= 2.0:
+        err("gearbox.dedendum_coefficient", g["dedendum_coefficient"],
+            f"must exceed the addendum ({g['addendum_coefficient']:g} modules: a tip clearance) "
+            "and be at most 2 modules")
+    if not 0 <= g["fillet_radius_coefficient"] <= 0.6:
+        err("gearbox.fillet_radius_coefficient", g["fillet_radius_coefficient"],
+            "must be in [0, 0.6] modules (ISO 53 racks: 0.25-0.4)")
+    if not 0 <= g["poisson_ratio"] < 0.5:
+        err("gearbox.poisson_ratio", g["poisson_ratio"], "must be in [0, 0.5)")
+    if not 1e9 <= g["youngs_modulus"] <= 1e12:
+        err("gearbox.youngs_modulus", g["youngs_modulus"], "must be in [1e9, 1e12] Pa")
+    r_root = g["module"] * (g["z_sun"] / 2 - g["dedendum_coefficient"])
+    if not 0 < g["sun_bore_radius"] < r_root:
+        err("gearbox.sun_bore_radius", g["sun_bore_radius"], f"must be > 0 and below the sun's "
+            f"root radius {r_root:.6g} m")
+
+
 CLEARANCE_LIMIT = 0.02
 """Largest free radial travel ``c`` of a ball bearing, as a fraction of its ball diameter
 (ISO 5753 group C5 of a 20 mm bore is 30-48 um of radial internal clearance, 2c, on 8 mm
@@ -194,7 +244,8 @@ def _nearest(name, known) -> str:
 
 POSITIVE = {
     "gearbox": ("density", "support_stiffness", "ring_torsional_stiffness", "carrier_mass",
-                "carrier_inertia", "housing_mass", "housing_stiffness"),
+                "carrier_inertia", "housing_mass", "housing_stiffness", "addendum_coefficient",
+                "dedendum_coefficient", "youngs_modulus", "sun_bore_radius"),
     "bearing": ("d_ball", "d_pitch", "m_inner", "m_outer", "m_sprung", "sprung_frequency",
                 "k_pin", "k_bore", "conformity"),
     "operating": ("motor_inertia", "load_inertia", "input_shaft_stiffness",
@@ -338,17 +389,19 @@ def validate(data: dict, source: str = "<dict>") -> None:
         err("gearbox.pressure_angle", pa, "must be an involute pressure angle in [10, 45] deg = "
             f"[{math.radians(10):.4f}, {math.radians(45):.4f}] rad{hint}")
     m = data["mesh"]
-    if m["stiffness"] not in ("square-wave", "table", "constant"):
-        err("mesh.stiffness", m["stiffness"], "must be 'square-wave', 'table' or 'constant'")
+    if m["stiffness"] not in MESH_STIFFNESS:
+        err("mesh.stiffness", m["stiffness"], f"must be one of {list(MESH_STIFFNESS)}")
+    _check_tooth_ranges(data, err)
     if m.get("single_pair_stiffness", 1.0) < 0 or m.get("smoothing", 0.04) < 0:
         k = "smoothing" if m.get("smoothing", 0.04) < 0 else "single_pair_stiffness"
         err(f"mesh.{k}", m[k], "must be >= 0")
     if m["stiffness"] == "square-wave":   # model/reference.py mesh_stiffness_table
         try:
+            ha = g.get("addendum_coefficient", 1.0)
             eps = {"sun": contact_ratio(g["z_sun"], g["z_planet"], False, g["module"],
-                                        g["pressure_angle"]),
+                                        g["pressure_angle"], ha),
                    "ring": contact_ratio(g["z_planet"], g["z_ring"], True, g["module"],
-                                         g["pressure_angle"])}
+                                         g["pressure_angle"], ha)}
         except ValueError:
             eps = {"sun": float("nan"), "ring": float("nan")}
         for name, e in eps.items():
@@ -361,6 +414,20 @@ def validate(data: dict, source: str = "<dict>") -> None:
         if not 0 < smooth < room:
             err("mesh.smoothing", smooth, f"must be in (0, {room:.4g}) cycles: smaller than both "
                 "contact zones of the mesh cycle")
+    if m["stiffness"] == "geometry":   # each pair's engagement ramp (tooth_stiffness)
+        ha = g.get("addendum_coefficient", 1.0)
+        try:
+            eps = [contact_ratio(g["z_sun"], g["z_planet"], False, g["module"],
+                                 g["pressure_angle"], ha),
+                   contact_ratio(g["z_planet"], g["z_ring"], True, g["module"],
+                                 g["pressure_angle"], ha)]
+        except ValueError:
+            eps = []
+        room = min([min(e % 1.0, 1 - e % 1.0) for e in eps] or [0.5])
+        smooth = m.get("smoothing", 0.04)
+        if not 0 <= smooth < room:
+            err("mesh.smoothing", smooth, f"must be in [0, {room:.4g}) cycles: smaller than "
+                "the zones where the number of pairs in contact is constant")
     if m["stiffness"] == "table":
         for k in ("sun_planet", "ring_planet"):
             tab = m.get(k)
@@ -396,6 +463,7 @@ def validate(data: dict, source: str = "<dict>") -> None:
         err("model.balls", m_["balls"], f"contradicts the bearing's {geo.n_balls} balls ("
             f"bearing.{'n_balls' if 'n_balls' in b else 'catalogue'} = "
             f"{b.get('n_balls', b.get('catalogue'))!r}); give the number of balls in [bearing]")
+    _check_tooth_geometry(data, err)   # after the bearing: the planet's bore is its seat
     op = data["operating"]
     if not op["outer_race_speed"] > 0:
         err("operating.outer_race_speed", op["outer_race_speed"], "must be > 0 rad/s")
@@ -580,6 +648,9 @@ def to_model(sc: Scenario, opts: ModelOptions):
         v.update(features.get(site.kind).parameter_values(site, given.get(site), opts))
     for k, val in d["parameters"].items():
         v[k] = float(val)
+    tables = list(tables)
+    for site in opts.faults:   # the kinds' own tables follow the mesh tables, in site order
+        tables += features.get(site.kind).table_values(site, given.get(site), opts, d, v)
     return v, tables
 
 

@@ -27,6 +27,12 @@
     combined case, every single fault's positions shifted, both measures; how many
     readings are significant, and which.
 
+``python -m epicycle.study.experiments cracks [-o DIR]``
+    Tooth cracks of the sun, a planet and the ring with the square-wave mesh and a 30 %
+    constant loss, with the potential-energy mesh and the same loss, and with the
+    potential-energy mesh and a root crack of depth ratio 0.8 (docs/results.md): the
+    crack family's share of the IAS difference and what ``diagnose --gearbox`` marks.
+
 Each writes ``DIR/<name>.md`` (a Markdown table) and ``DIR/<name>.json``.
 """
 
@@ -285,6 +291,112 @@ def shifts(out: Path, workers: int = 2, results: Path | None = None) -> dict:
     return data
 
 
+CRACK_FORMS = {
+    "square-wave, loss 0.3": ("square-wave", {"stiffness_loss": 0.3}),
+    "geometry, loss 0.3": ("geometry", {"stiffness_loss": 0.3}),
+    "geometry, depth 0.8": ("geometry", {"depth_ratio": 0.8}),
+}
+"""The tooth-crack forms compared by ``cracks``: the mesh model and the crack's keys."""
+
+
+def cracks(out: Path, workers: int = 2, record: dict | None = None) -> dict:
+    """Each tooth crack (sun, planet, ring) in each form of :data:`CRACK_FORMS` at the
+    loop's operating point (:data:`~epicycle.study.scenarios.LOOP_OPERATING`), against the
+    healthy record of the same mesh model: the share of the carrier-IAS difference's power
+    on the cracked gear's family (its tooth-meeting harmonics, one bin), and ``epicycle
+    diagnose --gearbox`` on the carrier IAS and the fixed sensor with that reference."""
+    import zlib
+
+    from epicycle.diagnose import diagnose
+    from epicycle.kinematics import gear_fault_frequencies
+    from epicycle.simulation import run
+    from epicycle.simulation import scenario as scn
+
+    from .scenarios import LOOP_RECORD, LOOP_SENSOR
+    rec = {**LOOP_RECORD, "duration": 8.0, **(record or {})}
+    cases = []
+    for mode in ("square-wave", "geometry"):
+        cases.append(({"id": f"healthy-{mode}", "mode": mode, "group": "healthy"}, []))
+    for gear in ("sun", "planet", "ring"):
+        for form, (mode, keys) in CRACK_FORMS.items():
+            cid = f"{gear}-{form.replace(', ', '-').replace(' ', '-')}"
+            cases.append(({"id": cid, "mode": mode, "gear": gear, "form": form, "group": "crack"},
+                          [{"kind": "tooth_crack", "gear": gear, **keys}]))
+    scen = []
+    for d, faults in cases:
+        data = {"base": "default", "scenario": {"name": d["id"].replace("-", "_").replace(".", "")},
+                "model": {"variant": "all-faults", "housing": False},
+                "mesh": {"stiffness": d["mode"]},
+                "operating": dict(LOOP_OPERATING),
+                "simulation": {"run_in": 0.3, **rec,
+                               "seed": (11 + zlib.crc32(d["id"].encode())) % 2 ** 32},
+                "sensors": [dict(LOOP_SENSOR)], "faults": faults}
+        scen.append((d, scn.from_dict(data, f"cracks:{d['id']}")))
+    res_dir = out / "cracks"
+    t0 = time.perf_counter()
+    run_study(scen, res_dir, workers=workers, progress=True)
+    t_sim = time.perf_counter() - t0
+    rows = {}
+    for d, sc in scen:
+        if "gear" not in d:
+            continue
+        gearbox = res_dir / f"gearbox-{d['mode']}.toml"
+        healthy = next(x for x in scen if x[0]["id"] == f"healthy-{d['mode']}")
+        gearbox.write_text(healthy[1].to_toml())
+        ref = res_dir / f"healthy-{d['mode']}.h5"
+        x, fs = _signal(res_dir / f"{d['id']}.h5", "carrier_speed")
+        h, _ = _signal(ref, "carrier_speed")
+        freqs = gear_fault_frequencies(run.frequencies(sc), planets=3)
+        share = _family_share(x - h, fs, freqs[f"{d['gear']}_tooth_c"])
+        row = {"gear": d["gear"], "form": d["form"], "family_share": share,
+               "difference_rms": float(np.std(x - h))}
+        for channel, frame in LOOP_CHANNELS:
+            r = diagnose(res_dir / f"{d['id']}.h5", channel=channel, gearbox=gearbox,
+                         frame=frame, reference=ref)
+            truth = f"{d['gear']}_tooth"
+            row[channel] = {"present": r["present"], "first": r["ranking"][0]["fault"],
+                            "correct": r["present"] == [truth] or set(r["present"]) == {truth}}
+        rows[d["id"]] = row
+    md = ["# Tooth cracks with the geometric mesh stiffness", "",
+          "`python -m epicycle.study.experiments cracks`: each crack at "
+          f"{LOOP_OPERATING['outer_race_speed']:g} rad/s and {LOOP_OPERATING['load_torque']:g} "
+          f"N m, {rec['duration']:g} s at {rec['fs']:g} Hz, white noise at "
+          f"{rec['noise_snr_db']:g} dB SNR; the family share is the carrier-IAS difference's "
+          "power within one bin of the cracked gear's tooth-meeting harmonics (against the "
+          "healthy record of the same mesh model); `diagnose --gearbox` against that healthy "
+          f"record. Simulation {t_sim:.0f} s.", "",
+          "| crack | form | IAS difference rms (rad/s) | family share | IAS: present | "
+          "fixed sensor: present |", "|---|---|---|---|---|---|"]
+    for r in rows.values():
+        def cell(o):
+            txt = ", ".join(o["present"]) or "nothing"
+            return txt if o["correct"] else f"**{txt}**"
+        md.append(f"| {r['gear']} | {r['form']} | {r['difference_rms']:.3g} | "
+                  f"{r['family_share']:.2f} | {cell(r['carrier_speed'])} | "
+                  f"{cell(r['sensor_top'])} |")
+    md.append("")
+    _write(out, "cracks", md, rows)
+    return rows
+
+
+def _signal(path, channel):
+    import h5py
+    with h5py.File(path) as fh:
+        return np.asarray(fh[f"signals/{channel}"], dtype=float), float(fh.attrs["fs"])
+
+
+def _family_share(d, fs, base):
+    """Share of the power of ``d`` (above 0.5 Hz) within one bin of ``k base``."""
+    from scipy.signal import get_window
+    d = d - d.mean()
+    p = np.abs(np.fft.rfft(d * get_window("hann", len(d)))) ** 2
+    f = np.fft.rfftfreq(len(d), 1 / fs)
+    k = np.round(f / base)
+    near = (k >= 1) & (np.abs(f - k * base) <= f[1] - f[0])
+    band = f > 0.5
+    return float(p[near & band].sum() / p[band].sum())
+
+
 def _write(out, name, md, data):
     out.mkdir(parents=True, exist_ok=True)
     (out / f"{name}.md").write_text("\n".join(md) + "\n")
@@ -296,7 +408,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m epicycle.study.experiments",
                                  description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("experiment", choices=["regulation", "omega", "diagnosis", "shifts"])
+    ap.add_argument("experiment", choices=["regulation", "omega", "diagnosis", "shifts",
+                                           "cracks"])
     ap.add_argument("--results", help="shifts: a study's results/ folder to read")
     ap.add_argument("-o", "--output", default="experiments", help="output folder")
     ap.add_argument("--workers", type=int, default=2)
@@ -316,6 +429,9 @@ def main(argv=None) -> int:
         except ValueError as exc:   # a scenario error names the parameter and the rule
             print(f"experiments: error: {exc}", file=sys.stderr)
             return 2
+        return 0
+    if args.experiment == "cracks":
+        cracks(out, workers=args.workers)
         return 0
     if args.experiment == "shifts":
         shifts(out, workers=args.workers, results=Path(args.results) if args.results else None)

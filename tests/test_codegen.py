@@ -111,7 +111,9 @@ def random_values(system, rng):
             v[name] = rng.uniform(0.5, 2.0) * {"k_sp": 4e8, "k_rp": 4e8}.get(name, 10.0)
         else:
             v[name] = rng.uniform(-np.pi, np.pi)
-    tables = [rng.uniform(2e8, 6e8, t.size) for t in system.tables]
+    # mesh stiffness tables (N/m) and a crack's factor tables (1, a loss of up to 30 %)
+    tables = [rng.uniform(2e8, 6e8, t.size) if t.unit == "N/m" else rng.uniform(0.7, 1.0, t.size)
+              for t in system.tables]
     return v, tables
 
 

@@ -1,0 +1,73 @@
+"""The geometric mesh stiffness costs what the square wave costs: measured side by side.
+
+Issue 24's target: a simulation with ``[mesh] stiffness = "geometry"`` costs within 5 % of
+one with the square wave.  Both read a 256-point runtime table through the same compiled
+variant (the healthy default), so the kernel is the same; what can differ is the
+integrator's work on a differently shaped stiffness (its steps, rhs calls) and the
+one-off potential-energy computation of the tables.  Measured here:
+
+1. the default scenario for ``DURATION`` s of record with each mesh model, interleaved
+   over ``ROUNDS`` rounds, best wall time of each, and their rhs-call counts;
+2. the potential-energy tables of the default gearbox, cold (first call in a process) and
+   cached.
+
+The integrator is adaptive: the number of rhs calls follows the response the stiffness's
+shape excites, so the ratio is printed both in wall time and per rhs call.
+
+Run: ``.venv/bin/python bench/bench_mesh_geometry.py`` (about a minute).
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+DURATION = 1.0
+ROUNDS = 3
+
+
+def main():
+    from epicycle.model import reference
+    from epicycle.simulation import run
+    from epicycle.simulation import scenario as scn
+    from epicycle.simulation.output import read_attrs
+
+    base = scn.load(ROOT / "scenarios" / "default.toml")
+    t0 = time.perf_counter()
+    reference._geometry_curves.cache_clear()
+    reference.geometry_mesh_stiffness(base.data, 256)
+    cold = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    reference.geometry_mesh_stiffness(base.data, 256)
+    warm = time.perf_counter() - t0
+    best = {"square-wave": float("inf"), "geometry": float("inf")}
+    calls = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for _ in range(ROUNDS):
+            for mode in best:
+                sc = base.with_overrides(mesh={"stiffness": mode},
+                                         simulation={"duration": DURATION, "run_in": 0.2})
+                out = Path(tmp) / f"{mode}.h5"
+                out.unlink(missing_ok=True)
+                t0 = time.perf_counter()
+                run.simulate(sc, out, progress=False)
+                best[mode] = min(best[mode], time.perf_counter() - t0)
+                st = read_attrs(out)["integrator"]
+                calls[mode] = (int(st["nfev"]), float(st["wall_s"]))
+    ratio = best["geometry"] / best["square-wave"]
+    print(f"potential-energy tables of the default gearbox: {cold * 1e3:.0f} ms cold, "
+          f"{warm * 1e6:.0f} us cached")
+    for mode in best:
+        n, wall = calls[mode]
+        print(f"{mode:12s}: best of {ROUNDS} = {best[mode]:.2f} s for {DURATION} s of record "
+              f"(+0.2 s run-in); {n} rhs calls, {wall / n * 1e6:.2f} us per call (integrator)")
+    per = (calls["geometry"][1] / calls["geometry"][0]) / (calls["square-wave"][1]
+                                                            / calls["square-wave"][0])
+    print(f"geometry / square-wave: wall time {ratio:.3f} (target <= 1.05); rhs calls "
+          f"{calls['geometry'][0] / calls['square-wave'][0]:.3f}; cost per rhs call {per:.3f}")
+
+
+if __name__ == "__main__":
+    main()
