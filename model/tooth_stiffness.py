@@ -275,7 +275,8 @@ class Crack:
     """A straight root crack of the loaded side (module docstring).
 
     ``depth_ratio``: crack depth over the tooth's half-thickness at the root section
-    (where the fillet meets the flank, :attr:`Tooth.h_form`), in (0, 1]; ``angle``: rad between the crack and the tooth's centreline, in (0, pi/2).
+    (where the fillet meets the flank, :attr:`Tooth.h_form`), in (0, 1]; ``angle``: rad
+    between the crack and the tooth's centreline, in (0, pi/2).
     """
 
     depth_ratio: float

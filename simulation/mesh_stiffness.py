@@ -21,10 +21,13 @@ MESHES = (("sun", "sun-planet", "sun", "planet", False), ("ring", "ring-planet",
 def mesh_report(sc) -> dict:
     """The report of scenario ``sc`` (a loaded :class:`~epicycle.simulation.scenario.Scenario`)."""
     from epicycle.model import features
-    from epicycle.model.reference import (contact_ratio, geometry_mesh_stiffness, mesh_gears,
-                                          planet_bore_radius)
-    from epicycle.model.tooth_stiffness import (Crack, crack_ratio, iso6336_mesh_stiffness,
-                                                path_of_contact)
+    from epicycle.model.reference import (
+        contact_ratio,
+        geometry_mesh_stiffness,
+        mesh_gears,
+        planet_bore_radius,
+    )
+    from epicycle.model.tooth_stiffness import Crack, crack_ratio, iso6336_mesh_stiffness, path_of_contact
     from epicycle.simulation import scenario as scn
 
     d = sc.data

@@ -28,8 +28,13 @@ from epicycle.model.features import Context, FeatureError
 from epicycle.model.frame import OMEGA_MODES
 from epicycle.model.hertz import CATALOGUE, BallBearingGeometry
 from epicycle.model.planetary import OPTION_RANGES, ModelOptions
-from epicycle.model.reference import (GEOMETRY_DEFAULTS, bearing_geometry, contact_ratio,
-                                      gearbox_values, geometry_mesh_stiffness)
+from epicycle.model.reference import (
+    GEOMETRY_DEFAULTS,
+    bearing_geometry,
+    contact_ratio,
+    gearbox_values,
+    geometry_mesh_stiffness,
+)
 
 from .integrate import INTEGRATORS  # one list of integrators
 
