@@ -145,10 +145,15 @@ def mesh_stiffness_table(size, k_single, contact, smooth=0.04):
 
 GEOMETRY_DEFAULTS = {"addendum_coefficient": 1.0, "dedendum_coefficient": 1.25,
                      "fillet_radius_coefficient": 0.38, "youngs_modulus": 2.06e11,
-                     "poisson_ratio": 0.3, "sun_bore_radius": 0.01}
+                     "poisson_ratio": 0.3, "sun_bore_radius": None}
 """``[gearbox]`` keys of the tooth geometry (``[mesh] stiffness = "geometry"``): ISO 53
 basic rack profile A (addendum 1 m, dedendum 1.25 m, root fillet 0.38 m), steel (ISO
-6336-1's E = 206 GPa, nu = 0.3) and the sun's bore (a 20 mm input shaft), m."""
+6336-1's E = 206 GPa, nu = 0.3) and the sun's bore, m (``None``: :data:`SUN_BORE_FRACTION`
+of the sun's pitch radius)."""
+SUN_BORE_FRACTION = 0.4
+"""The sun's bore radius over its pitch radius when not given: 10.5 mm for the default
+26.25 mm sun (a 21 mm input shaft), and inside the root circle of any sun of 8 or more
+teeth with the standard dedendum."""
 
 
 def mesh_gears(spec: dict, planet_bore: float) -> dict:
@@ -160,7 +165,9 @@ def mesh_gears(spec: dict, planet_bore: float) -> dict:
                   face_width=g["face_width"], addendum=g["addendum_coefficient"],
                   dedendum=g["dedendum_coefficient"], fillet=g["fillet_radius_coefficient"],
                   youngs_modulus=g["youngs_modulus"], poisson_ratio=g["poisson_ratio"])
-    return {"sun": Gear(g["z_sun"], bore_radius=g["sun_bore_radius"], **common),
+    bore = g["sun_bore_radius"] if g["sun_bore_radius"] is not None \
+        else SUN_BORE_FRACTION * g["module"] * g["z_sun"] / 2
+    return {"sun": Gear(g["z_sun"], bore_radius=bore, **common),
             "planet": Gear(g["z_planet"], bore_radius=planet_bore, **common),
             "ring": Gear(g["z_ring"], internal=True, **common)}
 

@@ -64,6 +64,12 @@ def kinematic_state(model, values) -> np.ndarray:
     return y
 
 
+EQUILIBRIUM_ACCELERATION = 1e-6
+"""Largest acceleration (m/s^2 or rad/s^2) the Levenberg-Marquardt equilibrium may leave
+before the trust-region method is tried instead (both reach 1e-9..1e-10 on the default
+gearbox's variants)."""
+
+
 def static_equilibrium(model, p, y_kin, t0=0.0, *, tol=1e-12, max_nfev=5000):
     """Positions that make every acceleration zero at the kinematic velocities.
 
@@ -94,12 +100,23 @@ def static_equilibrium(model, p, y_kin, t0=0.0, *, tol=1e-12, max_nfev=5000):
         return model.jac(t0, yy, p)[n:, :n]
 
     scale = np.array([1e-3 if s.startswith("q_th") else 1e-5 for s in model.states[:n]])
-    res = least_squares(resid, y[:n], jac=jac, x_scale=scale, xtol=tol, ftol=tol, gtol=tol,
-                        max_nfev=max_nfev, method="trf")
-    polished = root(resid, res.x, jac=jac, method="hybr")  # Newton-type polish
-    y[:n] = polished.x if polished.success else res.x
-    acc = resid(y[:n])
-    return y, {"max_abs_acceleration": float(np.max(np.abs(acc))), "nfev": int(res.nfev),
+
+    def solve(method, x0):
+        res = least_squares(resid, x0, jac=jac, x_scale=scale, xtol=tol, ftol=tol, gtol=tol,
+                            max_nfev=max_nfev, method=method)
+        polished = root(resid, res.x, jac=jac, method="hybr")  # Newton-type polish
+        x = polished.x if polished.success else res.x
+        return res, x, float(np.max(np.abs(resid(x))))
+
+    # Levenberg-Marquardt (MINPACK) first: the same root as the trust-region method to
+    # 1e-16 at a fifth of its cost (its iterations need no SVD); the trust-region method
+    # where it does not reach an equilibrium (docs/performance.md, "Mesh stiffness from
+    # the geometry")
+    res, x, acc = solve("lm", y[:n])
+    if not (res.status > 0 and acc <= EQUILIBRIUM_ACCELERATION):
+        res, x, acc = solve("trf", y[:n])
+    y[:n] = x
+    return y, {"max_abs_acceleration": acc, "nfev": int(res.nfev),
                "status": int(res.status), "message": res.message}
 
 

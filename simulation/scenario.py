@@ -118,7 +118,7 @@ def _check_tooth_ranges(data, err):
     if not 1e9 <= g["youngs_modulus"] <= 1e12:
         err("gearbox.youngs_modulus", g["youngs_modulus"], "must be in [1e9, 1e12] Pa")
     r_root = g["module"] * (g["z_sun"] / 2 - g["dedendum_coefficient"])
-    if not 0 < g["sun_bore_radius"] < r_root:
+    if g["sun_bore_radius"] is not None and not 0 < g["sun_bore_radius"] < r_root:
         err("gearbox.sun_bore_radius", g["sun_bore_radius"], f"must be > 0 and below the sun's "
             f"root radius {r_root:.6g} m")
 

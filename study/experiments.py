@@ -299,12 +299,15 @@ CRACK_FORMS = {
 """The tooth-crack forms compared by ``cracks``: the mesh model and the crack's keys."""
 
 
-def cracks(out: Path, workers: int = 2, record: dict | None = None) -> dict:
+def cracks(out: Path, workers: int = 2, record: dict | None = None,
+           snrs=(20.0, 0.0)) -> dict:
     """Each tooth crack (sun, planet, ring) in each form of :data:`CRACK_FORMS` at the
     loop's operating point (:data:`~epicycle.study.scenarios.LOOP_OPERATING`), against the
-    healthy record of the same mesh model: the share of the carrier-IAS difference's power
-    on the cracked gear's family (its tooth-meeting harmonics, one bin), and ``epicycle
-    diagnose --gearbox`` on the carrier IAS and the fixed sensor with that reference."""
+    healthy record of the same mesh model.  Noise-free records give the signature: the
+    share of the carrier-IAS difference's power on the cracked gear's family (its
+    tooth-meeting harmonics, one bin) and the difference's rms; records with white noise
+    at each SNR of ``snrs`` give what ``epicycle diagnose --gearbox`` marks on the carrier
+    IAS and the fixed sensor with that reference."""
     import zlib
 
     from epicycle.diagnose import diagnose
@@ -320,60 +323,76 @@ def cracks(out: Path, workers: int = 2, record: dict | None = None) -> dict:
     for gear in ("sun", "planet", "ring"):
         for form, (mode, keys) in CRACK_FORMS.items():
             cid = f"{gear}-{form.replace(', ', '-').replace(' ', '-')}"
-            cases.append(({"id": cid, "mode": mode, "gear": gear, "form": form, "group": "crack"},
-                          [{"kind": "tooth_crack", "gear": gear, **keys}]))
-    scen = []
-    for d, faults in cases:
-        data = {"base": "default", "scenario": {"name": d["id"].replace("-", "_").replace(".", "")},
-                "model": {"variant": "all-faults", "housing": False},
-                "mesh": {"stiffness": d["mode"]},
-                "operating": dict(LOOP_OPERATING),
-                "simulation": {"run_in": 0.3, **rec,
-                               "seed": (11 + zlib.crc32(d["id"].encode())) % 2 ** 32},
-                "sensors": [dict(LOOP_SENSOR)], "faults": faults}
-        scen.append((d, scn.from_dict(data, f"cracks:{d['id']}")))
-    res_dir = out / "cracks"
+            cases.append(({"id": cid, "mode": mode, "gear": gear, "form": form,
+                           "group": "crack"}, [{"kind": "tooth_crack", "gear": gear, **keys}]))
+
+    def build(snr):
+        scen = []
+        for d, faults in cases:
+            data = {"base": "default",
+                    "scenario": {"name": d["id"].replace("-", "_").replace(".", "")},
+                    "model": {"variant": "all-faults", "housing": False},
+                    "mesh": {"stiffness": d["mode"]}, "operating": dict(LOOP_OPERATING),
+                    "simulation": {"run_in": 0.3, **rec, "noise_snr_db": snr,
+                                   "seed": (11 + zlib.crc32(d["id"].encode())) % 2 ** 32},
+                    "sensors": [dict(LOOP_SENSOR)], "faults": faults}
+            scen.append((d, scn.from_dict(data, f"cracks:{d['id']}")))
+        return scen
+
     t0 = time.perf_counter()
-    run_study(scen, res_dir, workers=workers, progress=True)
+    sets = {"clean": build(200.0), **{f"{snr:g} dB": build(snr) for snr in snrs}}
+    for name, scen in sets.items():
+        run_study(scen, out / "cracks" / name.replace(" ", ""), workers=workers, progress=True)
     t_sim = time.perf_counter() - t0
     rows = {}
-    for d, sc in scen:
+    clean_dir = out / "cracks" / "clean"
+    for d, sc in sets["clean"]:
         if "gear" not in d:
             continue
-        gearbox = res_dir / f"gearbox-{d['mode']}.toml"
-        healthy = next(x for x in scen if x[0]["id"] == f"healthy-{d['mode']}")
-        gearbox.write_text(healthy[1].to_toml())
-        ref = res_dir / f"healthy-{d['mode']}.h5"
-        x, fs = _signal(res_dir / f"{d['id']}.h5", "carrier_speed")
-        h, _ = _signal(ref, "carrier_speed")
+        x, fs = _signal(clean_dir / f"{d['id']}.h5", "carrier_speed")
+        h, _ = _signal(clean_dir / f"healthy-{d['mode']}.h5", "carrier_speed")
         freqs = gear_fault_frequencies(run.frequencies(sc), planets=3)
-        share = _family_share(x - h, fs, freqs[f"{d['gear']}_tooth_c"])
-        row = {"gear": d["gear"], "form": d["form"], "family_share": share,
-               "difference_rms": float(np.std(x - h))}
-        for channel, frame in LOOP_CHANNELS:
-            r = diagnose(res_dir / f"{d['id']}.h5", channel=channel, gearbox=gearbox,
-                         frame=frame, reference=ref)
-            truth = f"{d['gear']}_tooth"
-            row[channel] = {"present": r["present"], "first": r["ranking"][0]["fault"],
-                            "correct": r["present"] == [truth] or set(r["present"]) == {truth}}
+        row = {"gear": d["gear"], "form": d["form"],
+               "family_share": _family_share(x - h, fs, freqs[f"{d['gear']}_tooth_c"]),
+               "difference_rms": float(np.std(x - h)), "healthy_rms": float(np.std(h))}
+        for name, scen in sets.items():
+            if name == "clean":
+                continue
+            res_dir = out / "cracks" / name.replace(" ", "")
+            gearbox = res_dir / f"gearbox-{d['mode']}.toml"
+            gearbox.write_text(next(c for e, c in scen if e["id"] == f"healthy-{d['mode']}")
+                               .to_toml())
+            for channel, frame in LOOP_CHANNELS:
+                r = diagnose(res_dir / f"{d['id']}.h5", channel=channel, gearbox=gearbox,
+                             frame=frame, reference=res_dir / f"healthy-{d['mode']}.h5")
+                truth = f"{d['gear']}_tooth"
+                row[f"{name} {channel}"] = {"present": r["present"],
+                                            "first": r["ranking"][0]["fault"],
+                                            "correct": set(r["present"]) == {truth}}
         rows[d["id"]] = row
+    diag = [n for n in sets if n != "clean"]
     md = ["# Tooth cracks with the geometric mesh stiffness", "",
           "`python -m epicycle.study.experiments cracks`: each crack at "
           f"{LOOP_OPERATING['outer_race_speed']:g} rad/s and {LOOP_OPERATING['load_torque']:g} "
-          f"N m, {rec['duration']:g} s at {rec['fs']:g} Hz, white noise at "
-          f"{rec['noise_snr_db']:g} dB SNR; the family share is the carrier-IAS difference's "
-          "power within one bin of the cracked gear's tooth-meeting harmonics (against the "
-          "healthy record of the same mesh model); `diagnose --gearbox` against that healthy "
-          f"record. Simulation {t_sim:.0f} s.", "",
-          "| crack | form | IAS difference rms (rad/s) | family share | IAS: present | "
-          "fixed sensor: present |", "|---|---|---|---|---|---|"]
+          f"N m, {rec['duration']:g} s at {rec['fs']:g} Hz.  Signature from noise-free records: "
+          "the rms of the carrier-IAS difference from the healthy record of the same mesh "
+          "model and its power share within one bin of the cracked gear's tooth-meeting "
+          "harmonics; `diagnose --gearbox` (carrier IAS; fixed sensor) against the healthy "
+          f"record at {', '.join(diag)} SNR (bold: not exactly the crack).  Simulation "
+          f"{t_sim:.0f} s.", "",
+          "| crack | form | IAS difference rms (rad/s) | family share | "
+          + " | ".join(f"{n}: IAS / sensor" for n in diag) + " |",
+          "|---|---|---|---|" + "---|" * len(diag)]
+
+    def cell(o):
+        txt = ", ".join(o["present"]) or "nothing"
+        return txt if o["correct"] else f"**{txt}**"
+
     for r in rows.values():
-        def cell(o):
-            txt = ", ".join(o["present"]) or "nothing"
-            return txt if o["correct"] else f"**{txt}**"
         md.append(f"| {r['gear']} | {r['form']} | {r['difference_rms']:.3g} | "
-                  f"{r['family_share']:.2f} | {cell(r['carrier_speed'])} | "
-                  f"{cell(r['sensor_top'])} |")
+                  f"{r['family_share']:.2f} | "
+                  + " | ".join(f"{cell(r[f'{n} carrier_speed'])} / {cell(r[f'{n} sensor_top'])}"
+                               for n in diag) + " |")
     md.append("")
     _write(out, "cracks", md, rows)
     return rows
