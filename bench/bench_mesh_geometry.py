@@ -42,14 +42,22 @@ def main():
     t0 = time.perf_counter()
     reference.geometry_mesh_stiffness(base.data, 256)
     warm = time.perf_counter() - t0
-    best = {"square-wave": float("inf"), "geometry": float("inf")}
+    # the square wave's shape at the geometry's peak stiffness of each mesh (a user table):
+    # separates the cost of a stiffer mesh from the cost of the curve's shape
+    geo = reference.geometry_mesh_stiffness(base.data, 256)
+    square = reference.default_tables(256)
+    peak = [list(map(float, sq * g.stiffness.max() / sq.max())) for sq, g in zip(square, geo)]
+    meshes = {"square-wave": {"stiffness": "square-wave"}, "geometry": {"stiffness": "geometry"},
+              "square at geometry peaks": {"stiffness": "table", "sun_planet": peak[0],
+                                           "ring_planet": peak[1]}}
+    best = {k: float("inf") for k in meshes}
     calls = {}
     with tempfile.TemporaryDirectory() as tmp:
         for _ in range(ROUNDS):
             for mode in best:
-                sc = base.with_overrides(mesh={"stiffness": mode},
+                sc = base.with_overrides(mesh=meshes[mode],
                                          simulation={"duration": DURATION, "run_in": 0.2})
-                out = Path(tmp) / f"{mode}.h5"
+                out = Path(tmp) / f"{mode.replace(' ', '_')}.h5"
                 out.unlink(missing_ok=True)
                 t0 = time.perf_counter()
                 run.simulate(sc, out, progress=False)
@@ -61,12 +69,16 @@ def main():
           f"{warm * 1e6:.0f} us cached")
     for mode in best:
         n, wall = calls[mode]
-        print(f"{mode:12s}: best of {ROUNDS} = {best[mode]:.2f} s for {DURATION} s of record "
+        print(f"{mode:24s}: best of {ROUNDS} = {best[mode]:.2f} s for {DURATION} s of record "
               f"(+0.2 s run-in); {n} rhs calls, {wall / n * 1e6:.2f} us per call (integrator)")
     per = (calls["geometry"][1] / calls["geometry"][0]) / (calls["square-wave"][1]
                                                             / calls["square-wave"][0])
     print(f"geometry / square-wave: wall time {ratio:.3f} (target <= 1.05); rhs calls "
           f"{calls['geometry'][0] / calls['square-wave'][0]:.3f}; cost per rhs call {per:.3f}")
+    eq = "square at geometry peaks"
+    print(f"geometry / square wave at the geometry's peak stiffness: wall time "
+          f"{best['geometry'] / best[eq]:.3f}; rhs calls "
+          f"{calls['geometry'][0] / calls[eq][0]:.3f}")
 
 
 if __name__ == "__main__":

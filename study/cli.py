@@ -65,9 +65,10 @@ def cmd_study(args) -> int:
         if v is not None and not (v == v and v >= 0 and v != float("inf")):
             raise ValueError(f"--{name.replace('_', '-')} {v!r} must be a finite number of seconds >= 0")
     check_run_args(args)
-    scen = build_scenarios(full=args.full, duration=args.duration, run_in=args.run_in)
+    scen = build_scenarios(full=args.full, duration=args.duration, run_in=args.run_in,
+                           mesh=args.mesh)
     real = [] if args.no_realisations else build_realisations(duration=args.duration,
-                                                              run_in=args.run_in)
+                                                              run_in=args.run_in, mesh=args.mesh)
     check_resolution(scen + real)
     out = Path(args.output)
     results = out / "results"
@@ -104,5 +105,8 @@ def register(sub):
                    help="skip the realisation sets (the coupling readings then come from the "
                         "study's own records only)")
     p.add_argument("--run-in", type=float, help="run-in seconds (default: the scenario's)")
+    p.add_argument("--mesh", choices=["square-wave", "geometry"], help="[mesh] stiffness of "
+                   "every scenario (default: the default scenario's square wave; geometry: "
+                   "the potential-energy stiffness of the gears, docs/model.md)")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=cmd_study)

@@ -186,19 +186,22 @@ def singles_of(d) -> dict:
 
 
 def build_realisations(realisations: dict | None = None, *, duration: float | None = None,
-                       run_in: float | None = None) -> list[tuple[dict, scn.Scenario]]:
+                       run_in: float | None = None,
+                       mesh: str | None = None) -> list[tuple[dict, scn.Scenario]]:
     """``[(description, Scenario)]`` of :func:`describe_realisations`."""
-    return _build(describe_realisations(realisations), duration, run_in)
+    return _build(describe_realisations(realisations), duration, run_in, mesh)
 
 
 def build_scenarios(full: bool = False, *, duration: float | None = None,
-                    run_in: float | None = None) -> list[tuple[dict, scn.Scenario]]:
+                    run_in: float | None = None,
+                    mesh: str | None = None) -> list[tuple[dict, scn.Scenario]]:
     """``[(description, Scenario)]``, every scenario merged over ``scenarios/default.toml``
-    (recorded for :data:`STUDY_DURATION` unless ``duration`` says otherwise)."""
-    return _build(describe(full), duration, run_in)
+    (recorded for :data:`STUDY_DURATION` unless ``duration`` says otherwise; ``mesh``: the
+    ``[mesh] stiffness`` model, the default's square wave unless given)."""
+    return _build(describe(full), duration, run_in, mesh)
 
 
-def _build(descs, duration, run_in):
+def _build(descs, duration, run_in, mesh=None):
     out = []
     for d in descs:
         sim = {"duration": STUDY_DURATION}
@@ -218,6 +221,8 @@ def _build(descs, duration, run_in):
             data["operating"] = dict(d["operating"])
         if "cage0" in d:
             data["bearing"] = {"cage0": d["cage0"]}
+        if mesh is not None:
+            data["mesh"] = {"stiffness": mesh}
         out.append((d, scn.from_dict(data, f"study:{d['id']}")))
     return out
 
