@@ -5,6 +5,7 @@ Usage::
     python codegen/build.py                 # the project's standard variants + docs
     python codegen/build.py --planets 4 --balls 9 --support ball --fault outer_spall:1
     python codegen/build.py --docs-only     # only the derived-equation pages in docs/
+    python codegen/build.py --prune [--dry-run]   # remove variants of older sources
 
 A variant is keyed by a content hash of its sources (:mod:`epicycle.codegen.cache`); an
 unchanged variant is loaded from ``generated/`` without any derivation, and a variant
@@ -279,6 +280,60 @@ def _parse_fault(text: str):
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
+def stale_variants(root: Path | None = None) -> dict:
+    """What ``--prune`` removes from the generated folder: ``{"variants": [folder, ...],
+    "keys": [file, ...], "runtimes": [folder, ...]}``.
+
+    A variant folder is current when the key of the current sources for its own options
+    (:func:`epicycle.codegen.cache.variant_hash`) is attached to it; every other one was
+    built from sources that no longer exist (no key can refer to it again).  A key file
+    is stale when its module is gone or stale; a runtime folder when its name is not the
+    current runtime's (:func:`epicycle.codegen.compile.runtime_name`)."""
+    from epicycle.codegen.cache import attached_module
+    from epicycle.codegen.compile import runtime_name
+    root = generated_dir() if root is None else Path(root)
+    hashes = file_hashes()
+    out = {"variants": [], "keys": [], "runtimes": []}
+    keep = set()
+    for folder in sorted(p for p in root.glob("ep_*") if p.is_dir()):
+        try:
+            meta = read_meta(folder)
+            key = variant_hash(meta["options"], hashes, cse=meta.get("cse", True))
+        except (ValueError, KeyError, TypeError):
+            out["variants"].append(folder)     # damaged or foreign metadata: not loadable
+            continue
+        if attached_module(key, root) == folder.name:
+            keep.add(folder.name)
+        else:
+            out["variants"].append(folder)
+    for f in sorted((root / "keys").glob("*.json")) if (root / "keys").is_dir() else []:
+        if attached_module(f.stem, root) not in keep:
+            out["keys"].append(f)
+    current = runtime_name()
+    out["runtimes"] = [p for p in sorted(root.glob("epicycle_runtime_*"))
+                       if p.is_dir() and p.name != current]
+    return out
+
+
+def prune(root: Path | None = None, dry_run: bool = False) -> dict:
+    """Remove :func:`stale_variants` (nothing else: only ``ep_*`` folders, ``keys/*.json``
+    and old ``epicycle_runtime_*`` folders of the generated folder); the counts and the
+    bytes freed."""
+    found = stale_variants(root)
+    freed = 0
+    for kind in ("variants", "runtimes"):
+        for folder in found[kind]:
+            freed += sum(f.stat().st_size for f in folder.rglob("*") if f.is_file())
+            if not dry_run:
+                shutil.rmtree(folder, ignore_errors=True)
+    for f in found["keys"]:
+        freed += f.stat().st_size
+        if not dry_run:
+            f.unlink(missing_ok=True)
+    return {k: len(v) for k, v in found.items()} | {"bytes": freed,
+                                                    "names": [p.name for p in found["variants"]]}
+
+
 def main(argv=None) -> int:
     class Parser(argparse.ArgumentParser):   # usage errors on one line
         def error(self, message):
@@ -296,8 +351,24 @@ def main(argv=None) -> int:
     ap.add_argument("--no-cse", action="store_true", help="print expressions without CSE")
     ap.add_argument("--docs-only", action="store_true", help="only write the docs pages")
     ap.add_argument("--no-docs", action="store_true", help="do not write the docs pages")
+    ap.add_argument("--prune", action="store_true", help="remove the variants no key of the "
+                    "current sources refers to (built from older sources), their keys and old "
+                    "runtimes, from the generated folder ($EPICYCLE_GENERATED_DIR or "
+                    "generated/); nothing is built")
+    ap.add_argument("--dry-run", action="store_true", help="with --prune: list, remove nothing")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
+    if args.dry_run and not args.prune:
+        print("python codegen/build.py: error: --dry-run goes with --prune", file=sys.stderr)
+        return 2
+    if args.prune:
+        r = prune(dry_run=args.dry_run)
+        verb = "would remove" if args.dry_run else "removed"
+        print(f"{verb} {r['variants']} stale variant(s), {r['keys']} key(s), {r['runtimes']} "
+              f"old runtime(s): {r['bytes'] / 1e6:.1f} MB from {generated_dir()}")
+        for name in r["names"]:
+            print(f"  {name}")
+        return 0
     custom = any(x is not None for x in (args.planets, args.balls, args.support, args.omega)) \
         or args.fault
     if not args.docs_only:

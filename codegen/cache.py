@@ -28,6 +28,10 @@ import json
 import os
 from pathlib import Path
 
+from epicycle.sources import digest
+
+from .paths import generated_dir  # noqa: F401 - the cache's folder, re-exported
+
 GENERATOR_VERSION = "1.0"
 
 _ROOT = Path(__file__).resolve().parent.parent
@@ -55,25 +59,9 @@ def source_files() -> dict[str, Path]:
 
 
 def source_digest(path: Path) -> str:
-    """SHA-256 of what a source file means to the generated code: for Python, its syntax
-    tree without docstrings, bare string statements and comments (an edit of the prose
-    rebuilds and re-derives nothing); any other file (templates, C), its bytes."""
-    data = Path(path).read_bytes()
-    if Path(path).suffix == ".py":
-        import ast
-        try:
-            tree = ast.parse(data)
-        except SyntaxError:   # hashed as bytes: the build reports the error itself
-            return hashlib.sha256(data).hexdigest()
-        for node in ast.walk(tree):
-            for field in ("body", "orelse", "finalbody"):
-                body = getattr(node, field, None)
-                if isinstance(body, list) and body:
-                    kept = [b for b in body if not (isinstance(b, ast.Expr) and isinstance(
-                        b.value, ast.Constant) and isinstance(b.value.value, str))]
-                    setattr(node, field, kept or [ast.Pass()])
-        data = ast.dump(tree, include_attributes=False).encode()
-    return hashlib.sha256(data).hexdigest()
+    """:func:`epicycle.sources.digest`: a Python file's syntax tree without the prose,
+    any other file's bytes."""
+    return digest(path)
 
 
 def file_hashes() -> dict[str, str]:
@@ -137,19 +125,6 @@ def attach(key: str, module: str, folder: Path, meta: dict | None = None,
             new[k] = old[k]
     _write_atomic(path, json.dumps(new, indent=1))
     _write_atomic(key_path(key, folder.parent), json.dumps({"module": module}))
-
-
-def generated_dir() -> Path:
-    """Where variants are built: ``$EPICYCLE_GENERATED_DIR`` (a folder, created when
-    missing; empty means unset) or the repo's ``generated/``."""
-    env = os.environ.get("EPICYCLE_GENERATED_DIR")
-    if env:
-        path = Path(env)
-        if path.exists() and not path.is_dir():
-            raise ValueError(f"EPICYCLE_GENERATED_DIR={env!r} is a file, not a folder: name a "
-                             "folder for the compiled variants (it is created), or unset it")
-        return path
-    return _ROOT / "generated"
 
 
 def read_meta(folder) -> dict:

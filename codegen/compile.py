@@ -133,7 +133,7 @@ def runtime(root: Path | None = None, progress: bool = False):
     global _RUNTIME
     import importlib.util
 
-    from .cache import generated_dir
+    from .paths import generated_dir
     name = runtime_name()
     if _RUNTIME is not None and _RUNTIME.__name__ == name:
         return _RUNTIME

@@ -112,8 +112,11 @@ def _esc(name):
 
 
 def _hash() -> str:
-    from epicycle.codegen.cache import file_hashes
-    blob = "".join(sorted(f"{k}{v}" for k, v in file_hashes().items()))
+    """What the pages depend on: the model's sources (and the kinematics it imports), as
+    :func:`epicycle.sources.digest` reads them, and this file's bytes."""
+    from epicycle.sources import ROOT, digest
+    files = sorted((ROOT / "model").glob("*.py")) + [ROOT / "epicycle" / "kinematics.py"]
+    blob = "".join(sorted(f"{p.relative_to(ROOT)}{digest(p)}" for p in files))
     blob += hashlib.sha256(Path(__file__).read_bytes()).hexdigest()
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
