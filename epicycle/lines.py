@@ -359,9 +359,10 @@ def catalogue(freqs: PlanetaryFrequencies | dict, n_balls: int, faults=(), *,
     for name, sig in faults:
         if sig.location == "gear":   # a tooth fault: k gen, and its mesh sidebands
             g = sig.generator
-            families[name] = Family(name, f"{sig.gear} tooth fault: the cracked tooth meets "
-                                    f"its meshes once per {SYMBOLS[g]} period: k {SYMBOLS[g]}, "
-                                    f"and c f_mesh +/- k {SYMBOLS[g]}")
+            # the kind's own description ("{g}": its generator's symbol)
+            desc = (getattr(sig, "description", None)
+                    or f"{sig.gear} gear fault: k {{g}}, and c f_mesh +/- k {{g}}")
+            families[name] = Family(name, desc.replace("{g}", SYMBOLS[g]))
             for k in free(g, 1):
                 add(((g, k),), name, "primary", 0)
             for c in _span(-b.mesh_order, b.mesh_order):
@@ -599,7 +600,8 @@ def fault_signatures(faults, n_balls: int, *, harmonics: int = 1):
         takes = "harmonics" in inspect.signature(kind.line_signature).parameters
         sig = (kind.line_signature(f, n_balls, harmonics=harmonics) if takes
                else kind.line_signature(f, n_balls))
-        name = f"{sig.gear}_{f['kind']}" if getattr(sig, "location", "") == "gear" else f["kind"]
+        name = (getattr(sig, "family", None) or f"{sig.gear}_{f['kind']}") \
+            if getattr(sig, "location", "") == "gear" else f["kind"]
         out.append((name, sig))
     return out
 

@@ -138,13 +138,34 @@ class Mesh(Connection):
         self.faults = []
 
     def add_fault(self, term) -> None:
-        """Attach a stiffness-factor term (a gear fault's ``factor(mesh)``; a registered
-        kind's :meth:`attach` calls this)."""
+        """Attach a mesh term (a registered kind's :meth:`attach` calls this).
+
+        The mesh term protocol (docs/extending.md): a term has ``name``, ``kind``,
+        ``params`` (its :class:`~epicycle.model.symbols.ParamInfo` by name) and one or both
+        of
+
+        * ``factor(mesh)``: a dimensionless factor on the mesh stiffness (a tooth crack);
+        * ``deflection_error(mesh, frame)``: a displacement (m) added to the mesh's
+          deflection along its line of action, positive where it compresses the mesh
+          more (a transmission error: an eccentric gear, a profile error).
+        """
         if any(f.name == term.name for f in self.faults):
             raise ModelError(f"{self.name}: fault {term.name!r} given more than once")
+        if not (callable(getattr(term, "factor", None))
+                or callable(getattr(term, "deflection_error", None))):
+            raise ModelError(f"{self.name}: mesh term {term.name!r} ({type(term).__name__}) "
+                             "defines neither factor(mesh) nor deflection_error(mesh, frame)")
         self.faults.append(term)
         for info in term.params.values():   # "declared by": this mesh, for the fault
             self._params[info.name] = replace(info, component=f"{self.name} ({term.kind})")
+
+    def line_of_action(self):
+        """Angle (rad, in the frame) of the mesh's line of action: ``pi/2 - alpha + psi``
+        (sun) or ``pi/2 + alpha + psi`` (ring); the deflection is the central gear's
+        displacement relative to the planet's along it."""
+        if self.kind == "sun":
+            return sp.pi / 2 - self.alpha + self.psi
+        return sp.pi / 2 + self.alpha + self.psi
 
     def position(self):
         """Mesh position ``s`` in mesh cycles (dimensionless)."""
@@ -158,7 +179,8 @@ class Mesh(Connection):
         k = Table(self.position(), sp.Integer(self.table)) if self.table is not None \
             else self.k_const
         for f in self.faults:
-            k = k * f.factor(self)
+            if callable(getattr(f, "factor", None)):
+                k = k * f.factor(self)
         return k
 
     def deflections(self, frame):
@@ -170,6 +192,9 @@ class Mesh(Connection):
             phi = sp.pi / 2 + self.alpha + self.psi
             rot = self.rb_c * (c.th - f) - self.rb_p * (p.th - f)
         delta = (c.x - p.x) * sp.cos(phi) + (c.y - p.y) * sp.sin(phi) + rot
+        for term in self.faults:   # transmission errors along the line of action
+            if callable(getattr(term, "deflection_error", None)):
+                delta = delta + term.deflection_error(self, frame)
         ports = [c.x, c.y, c.th, p.x, p.y, p.th]
         return [Deflection("mesh", delta, ports, self.stiffness(), self.c)]
 

@@ -208,14 +208,23 @@ def _faults_page(stamp, system, title="Contact law and fault terms") -> str:
                   + "):", "", "$$", f"w_j = {latex(term)}", "$$", ""]
     meshes = [m for m in system.handles.meshes if m.faults]
     if meshes:
-        lines += ["## Mesh-stiffness factors of gear faults", "",
+        lines += ["## Mesh terms of gear faults", "",
                   "A gear fault multiplies the stiffness of each mesh it engages "
-                  "(model/gear_faults.py):", ""]
+                  "(model/gear_faults.py) and/or adds a transmission error to its deflection "
+                  "along the line of action (model/gear_eccentricity.py):", ""]
     for m in meshes:
-        factors = [(rf"\left({latex(e)}\right)" if isinstance(e, sp.Add) else latex(e))
-                   for e in (_plain(system, f) for f in sp.Mul.make_args(m.stiffness()))]
-        eq = [r"\begin{aligned}", rf"k_{{\mathrm{{{m.name}}}}} &= {factors[0]}"]
-        eq += [rf"\\ &\quad \cdot {x}" for x in factors[1:]]   # one factor per line
+        eq = [r"\begin{aligned}"]
+        if any(callable(getattr(f, "factor", None)) for f in m.faults):
+            factors = [(rf"\left({latex(e)}\right)" if isinstance(e, sp.Add) else latex(e))
+                       for e in (_plain(system, f) for f in sp.Mul.make_args(m.stiffness()))]
+            eq.append(rf"k_{{\mathrm{{{m.name}}}}} &= {factors[0]}")
+            eq += [rf"\\ &\quad \cdot {x}" for x in factors[1:]]   # one factor per line
+        errors = [f.deflection_error(m, system.frame) for f in m.faults
+                  if callable(getattr(f, "deflection_error", None))]
+        for i, e in enumerate(errors):
+            sep = r"\\ " if len(eq) > 1 else ""
+            lhs = rf"\delta_{{\mathrm{{{m.name}}}}} &\mathrel{{+}}= " if i == 0 else r"&\quad + "
+            eq.append(sep + lhs + latex(_plain(system, e)))
         eq.append(r"\end{aligned}")
         lines += [f"- `{m.name}` ({m.kind}-planet mesh of {m.planet.doc}; "
                   + ", ".join(f"{f.kind} `{f.prefix}`" for f in m.faults) + "):", "", "$$",

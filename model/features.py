@@ -165,6 +165,8 @@ class Context:
     d_pitch: float | None = None
     planets: int | None = None
     teeth: dict = field(default_factory=dict)
+    module: float | None = None
+    """The gears' module, m (``[gearbox] module``)."""
     approach_fn: object = None
     _approach: object = None
 

@@ -88,6 +88,11 @@ class GearLineSignature:
 
     gear: str
     generator: str
+    family: str | None = None
+    """The catalogue's family name (default ``<gear>_<kind>``)."""
+    description: str | None = None
+    """The family's description in the catalogue; ``{g}`` stands for the generator's
+    symbol (default: a generic gear fault's)."""
     location = "gear"
 
 
@@ -233,7 +238,10 @@ class ToothCrack(FeatureKind):
     def line_signature(self, values: dict, n_balls: int) -> GearLineSignature:
         """The crack's :class:`GearLineSignature` from its scenario values."""
         gear = values.get("gear", "sun")
-        return GearLineSignature(gear, {"sun": "f_s_c", "planet": "f_o_c", "ring": "f_c"}[gear])
+        g = {"sun": "f_s_c", "planet": "f_o_c", "ring": "f_c"}[gear]
+        return GearLineSignature(gear, g, family=f"{gear}_tooth_crack",
+                                 description=f"{gear} tooth fault: the cracked tooth meets its "
+                                 "meshes once per {g} period: k {g}, and c f_mesh +/- k {g}")
 
     def parameter_values(self, site, values, options):
         pre = self.prefix(site)

@@ -595,7 +595,7 @@ def fault_context(data: dict, geo) -> Context:
     return Context(n_balls=geo.n_balls, d_ball=geo.d_ball, d_pitch=geo.d_pitch,
                    planets=data["model"].get("planets", 3),
                    teeth={"sun": g["z_sun"], "planet": g["z_planet"], "ring": g["z_ring"]},
-                   approach_fn=lambda: waviness_limit(data, geo))
+                   module=g["module"], approach_fn=lambda: waviness_limit(data, geo))
 
 
 def _own_bearing(b: dict) -> dict:

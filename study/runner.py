@@ -12,8 +12,9 @@
 * Each task simulates into the worker's own temporary folder and returns the result
   file's bytes with their SHA-256; the client writes them atomically into the output
   folder (temporary file, verified: bytes, dataset checksums, scenario hash; then
-  rename), so no worker writes into a client path it may not see, and rewrites the
-  manifest (``manifest.json``) atomically after every landed file.  A result whose
+  rename), so no worker writes into a client path it may not see, and appends the
+  result's manifest entry to a journal (:data:`MANIFEST_LOG`; ``manifest.json`` is
+  written whole at the start and the end of a run).  A result whose
   file exists, is complete, carries the scenario's content hash and whose every
   dataset matches its checksum is skipped, so an interrupted study resumes where it
   stopped; any other file there is recomputed and the manifest says why
@@ -106,21 +107,51 @@ def land_result(out_dir: Path, rec: dict) -> Path:
     return path
 
 
+MANIFEST_LOG = "manifest.log"
+"""The manifest's append-only journal beside ``manifest.json``: one JSON line ``{"id": ...,
+"entry": {...}}`` per landed result, so landing a result costs the same at the 10 000th
+as at the first (``bench/bench_landing.py``).  ``manifest.json`` is written whole when a
+run starts and when it ends (the journal is then emptied); a reader applies the journal
+over it (:func:`read_manifest`)."""
+
+
 def read_manifest(path: Path) -> dict:
-    """The manifest, or ``{}`` when it is missing or not readable (it is then rebuilt from
-    the result files, which are checked one by one in any case)."""
+    """The manifest with its journal applied, or ``{}`` when it is missing or not readable
+    (it is then rebuilt from the result files, which are checked one by one in any case).
+    A journal line that cannot be read (a run killed while appending) is left out."""
+    path = Path(path)
     try:
         data = json.loads(path.read_text())
     except (OSError, ValueError):
-        return {}
-    return data if isinstance(data, dict) and all(isinstance(v, dict) for v in data.values()) \
-        else {}
+        data = {}
+    if not (isinstance(data, dict) and all(isinstance(v, dict) for v in data.values())):
+        data = {}
+    try:
+        lines = (path.parent / MANIFEST_LOG).read_text().splitlines()
+    except OSError:
+        lines = []
+    for line in lines:
+        try:
+            rec = json.loads(line)
+            data[str(rec["id"])] = dict(rec["entry"])
+        except (ValueError, KeyError, TypeError):
+            continue
+    return data
 
 
 def _write_manifest(out_dir: Path, manifest: dict) -> None:
+    """``manifest.json`` whole (atomically), then the journal emptied: a crash between the
+    two leaves a journal whose lines the new manifest already holds."""
     tmp = out_dir / f".manifest.json.tmp-{os.getpid()}"
     tmp.write_text(json.dumps(manifest, indent=1, sort_keys=True))
     os.replace(tmp, out_dir / "manifest.json")
+    (out_dir / MANIFEST_LOG).unlink(missing_ok=True)
+
+
+def _append_manifest(out_dir: Path, sid: str, entry: dict) -> None:
+    """One result's manifest entry appended to the journal (a constant cost)."""
+    with open(out_dir / MANIFEST_LOG, "a") as fh:
+        fh.write(json.dumps({"id": sid, "entry": entry}, sort_keys=True) + "\n")
 
 
 class ShipVariants(WorkerPlugin):
@@ -269,7 +300,7 @@ def run_study(scenarios, out_dir, *, workers: int = 2, scheduler: str | None = N
             except Exception as exc:  # noqa: BLE001 - a failed scenario is recorded, not fatal
                 manifest[sid].update(status="failed", message=str(exc)[:2000])
                 rec = {"id": sid, "status": "failed", "message": str(exc)}
-            _write_manifest(out_dir, manifest)
+            _append_manifest(out_dir, sid, manifest[sid])
             if bar is not None:
                 bar.update(1)
             if on_result is not None:
@@ -277,6 +308,7 @@ def run_study(scenarios, out_dir, *, workers: int = 2, scheduler: str | None = N
     finally:
         if bar is not None:
             bar.close()
+        _write_manifest(out_dir, manifest)   # whole again, the journal emptied
         client.close()
         if cluster is not None:
             cluster.close()

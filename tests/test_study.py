@@ -176,3 +176,19 @@ def test_study_runs_the_papers_model_prebuilt_by_codegen():
     from epicycle.simulation import scenario as scn
     opts = {scn.options(sc) for _, sc in build_scenarios(full=True)}
     assert opts == {STANDARD_VARIANTS["study"]}
+
+
+def test_manifest_journal_is_applied_and_a_torn_line_left_out(tmp_path):
+    """The runner appends one journal line per landed result (study/runner.py
+    MANIFEST_LOG); a reader applies it over manifest.json, a line torn by a kill is left
+    out, and writing the manifest whole empties the journal."""
+    from epicycle.study import runner
+    runner._write_manifest(tmp_path, {"a": {"status": "pending"}, "b": {"status": "pending"}})
+    runner._append_manifest(tmp_path, "a", {"status": "complete", "sha256": "x"})
+    with open(tmp_path / runner.MANIFEST_LOG, "a") as fh:
+        fh.write('{"id": "b", "entry": {"status": "compl')   # killed mid-line
+    m = runner.read_manifest(tmp_path / "manifest.json")
+    assert m == {"a": {"status": "complete", "sha256": "x"}, "b": {"status": "pending"}}
+    runner._write_manifest(tmp_path, m)
+    assert not (tmp_path / runner.MANIFEST_LOG).exists()
+    assert runner.read_manifest(tmp_path / "manifest.json") == m

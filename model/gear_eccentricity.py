@@ -1,0 +1,163 @@
+"""An eccentric gear: a transmission error added to the deflection of the meshes it engages.
+
+One registered kind, ``gear_eccentricity`` (:class:`GearEccentricity`), with a structural
+key ``gear = "sun" | "planet" | "ring"``: the second mesh kind, and the first of the
+mesh term protocol's additive shape (``deflection_error``, docs/extending.md; the tooth
+crack is its stiffness-factor shape).  The gear's pitch circle is centred ``e``
+(``eccentricity``, m) off its axis, in the direction ``phi_e`` (``phase``, rad) of the
+gear's own body; the offset turns with the gear.  Projected on the line of action of a
+mesh (angle ``phi_m`` in the frame, :meth:`~epicycle.model.connections.Mesh.line_of_action`),
+it adds to the deflection ``delta = (x_c - x_p) cos(phi_m) + (y_c - y_p) sin(phi_m) + ...``:
+
+* **sun**: ``+ e cos(th_s - th_f + phi_e - phi_m)`` on every sun-planet mesh (with
+  ``phi_m = pi/2 - alpha_s + psi_i`` this is the ``e sin(th_s - th_c + phi_e + alpha_s -
+  psi_i)`` of the literature);
+* **ring**: ``+ e cos(th_r - th_f + phi_e - phi_m)`` on every ring-planet mesh;
+* **planet** ``i``: ``- e cos(th_p - th_f + phi_e - phi_m)`` on its sun-planet and its
+  ring-planet mesh (the planet is the mesh's second body).
+
+``th_f`` is the frame angle (the carrier's with ``omega = "state"``).  The offset turns
+once per revolution of the gear relative to the carrier, so its lines are the harmonics
+of that rate (sun ``f_s^c``, planet ``f_o^c``, ring ``f_c``) and their mixing with the
+mesh harmonics, in the same places as a tooth crack of that gear: the catalogue names
+the family ``<gear>_eccentricity`` (:class:`~epicycle.model.gear_faults.GearLineSignature`
+``family`` and ``description``).  The model's mesh is linear (no backlash): an
+eccentricity larger than the mesh's static deflection (about 1 um at the default load)
+would pull the teeth apart in a real gearbox; :meth:`GearEccentricity.check` refuses
+more than :data:`ECCENTRICITY_LIMIT` of a module, and the docs say where the linear
+mesh stops describing it.
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from .features import FeatureError, FeatureKind, Key, register
+from .gear_faults import GEARS, GearLineSignature
+from .symbols import ParamInfo, param
+
+ECCENTRICITY_LIMIT = 0.02
+"""Largest eccentricity as a fraction of the module (50 um on the default 2.5 mm module;
+ISO 1328 runout tolerances of medium-quality gears of this size are 10-40 um)."""
+
+GENERATORS = {"sun": "f_s_c", "planet": "f_o_c", "ring": "f_c"}
+
+
+class EccentricityTerm:
+    """The transmission error an eccentric gear puts on the meshes it engages.
+
+    Parameters
+    ----------
+    prefix : str
+        Prefix of the runtime parameters ``<prefix>_ecc`` (m) and ``<prefix>_phase`` (rad).
+    gear : {"sun", "planet", "ring"}
+    """
+
+    kind = "gear_eccentricity"
+
+    def __init__(self, prefix: str, gear: str, tex_label: str = ""):
+        self.prefix, self.gear, self.name = prefix, gear, prefix
+        self.params: dict[str, ParamInfo] = {}
+        self.ecc = self._p("ecc", "m", f"{gear} eccentricity: offset of the pitch circle's "
+                           "centre from the gear's axis", "nonnegative", "e", tex_label)
+        self.phase = self._p("phase", "rad", f"{gear} eccentricity: direction of the offset "
+                             "in the gear's body", "any", r"\phi_e", tex_label)
+
+    def _p(self, suffix, unit, doc, domain, tex, tex_label):
+        sym = param(f"{self.prefix}_{suffix}")
+        if tex_label:
+            tex = f"{tex}^{{({tex_label})}}"
+        self.params[sym.name] = ParamInfo(sym, unit, doc, self.prefix, domain, tex)
+        return sym
+
+    def deflection_error(self, mesh, frame):
+        """The offset projected on ``mesh``'s line of action (m; module docstring)."""
+        body = mesh.planet if self.gear == "planet" else mesh.central
+        sign = -1 if self.gear == "planet" else 1
+        return sign * self.ecc * sp.cos(body.th - frame.angle + self.phase
+                                        - mesh.line_of_action())
+
+
+@register
+class GearEccentricity(FeatureKind):
+    """An eccentric sun, planet or ring."""
+
+    name = "gear_eccentricity"
+    target = "mesh"
+    code = "ge"
+    doc = ("an eccentric gear: its pitch circle's offset from its axis turns with it and adds "
+           "a transmission error to the deflection of every mesh it engages (sun: every "
+           "sun-planet mesh; planet: that planet's two meshes; ring: every ring-planet mesh)")
+    keys = (Key("gear", str, "", "the eccentric gear", choices=GEARS, structural=True,
+                default="sun"),
+            Key("eccentricity", float, "m", "offset of the pitch circle's centre from the "
+                "gear's axis", lo=0.0, lo_open=True),
+            Key("phase", float, "rad", "direction of the offset in the gear's body (at zero "
+                "rotation)", default=0.0))
+
+    def site_planet(self, table, part):
+        return table.get("planet", 1) if part == "planet" else 0
+
+    def on_planet(self, site):
+        return site.part == "planet"
+
+    def check_site(self, site, options):
+        super().check_site(site, options)
+        from .component import ModelError
+        if site.part == "planet" and not 1 <= site.planet <= options.planets:
+            raise ModelError(f"options: fault gear_eccentricity on planet {site.planet!r}, the "
+                             f"model has planets 1..{options.planets}")
+        if site.part != "planet" and site.planet != 0:
+            raise ModelError(f"options: an eccentric {site.part} meets every planet: its site "
+                             f"has planet 0, not {site.planet!r}")
+
+    def validate(self, table, ctx):
+        gear = table.get("gear", "sun")
+        if "planet" in table and gear != "planet":
+            raise FeatureError("planet", table["planet"], f"applies to gear = \"planet\" only "
+                               f"(an eccentric {gear} meets every planet)")
+        return super().validate(table, ctx)
+
+    def check(self, values, ctx):
+        module = getattr(ctx, "module", None)
+        if module and values["eccentricity"] > ECCENTRICITY_LIMIT * module:
+            raise FeatureError("eccentricity", values["eccentricity"],
+                               f"must be at most {ECCENTRICITY_LIMIT:g} of the module "
+                               f"({ECCENTRICITY_LIMIT * module:.3g} m): beyond it the linear "
+                               "mesh (no backlash) no longer describes the gearbox")
+
+    def prefix(self, site):
+        return f"p{site.planet}_gear_eccentricity" if site.part == "planet" else \
+            f"{site.part}_gear_eccentricity"
+
+    def tex_label(self, site):
+        return (f"{site.planet}," if site.part == "planet" else "") + \
+            r"\mathrm{" + site.part + "}"
+
+    def tag(self, site):
+        return f"ge{site.part[0]}{site.planet if site.part == 'planet' else ''}"
+
+    def line_signature(self, values: dict, n_balls: int) -> GearLineSignature:
+        gear = values.get("gear", "sun")
+        g = GENERATORS[gear]
+        return GearLineSignature(
+            gear, g, family=f"{gear}_eccentricity",
+            description=f"eccentric {gear}: its offset turns once per {{g}} period and adds "
+                        "a transmission error to its meshes: k {g}, and c f_mesh +/- k {g}")
+
+    def parameter_values(self, site, values, options):
+        pre = self.prefix(site)
+        if values is None:   # the variant carries the term, the scenario none: e = 0 exactly
+            return {f"{pre}_ecc": 0.0, f"{pre}_phase": 0.0}
+        return {f"{pre}_ecc": values["eccentricity"], f"{pre}_phase": values["phase"]}
+
+    def attach(self, site, handles, options):
+        term = EccentricityTerm(self.prefix(site), site.part, self.tex_label(site))
+        for mesh in handles.meshes:
+            hit = (site.part == "sun" and mesh.kind == "sun") \
+                or (site.part == "ring" and mesh.kind == "ring") \
+                or (site.part == "planet" and mesh.planet is handles.planets[site.planet - 1])
+            if hit:
+                mesh.add_fault(term)
+        return [term]
+
