@@ -99,6 +99,8 @@ def random_values(system, rng):
             continue
         if name.endswith(("_amp", "_amp0", "_depth")):
             v[name] = rng.uniform(0, 8e-6)
+        elif name.endswith("_ecc"):   # m: below the mesh's static deflection (~1 um)
+            v[name] = rng.uniform(0, 1e-6)
         elif name.endswith("_order"):
             v[name] = float(rng.integers(2, 21))
         elif "_mask" in name:
@@ -223,9 +225,15 @@ def test_the_comparison_catches_a_small_wrong_term(rng):
         tt = rng.uniform(0, 2)
         ref = np.asarray(reference.values(y, v, tabs, tt)[0])
         got = np.asarray(m.rhs(tt, y, p)).copy()
-        _, _, bad = _compare("rhs", got, ref, m.rhs, (tt, y, p), reference, (y, v, tabs, tt), rng)
+        _, tol, bad = _compare("rhs", got, ref, m.rhs, (tt, y, p), reference, (y, v, tabs, tt),
+                               rng)
         assert bad.size == 0
-        k = int(np.argmax(np.abs(ref)))
+        # the largest entry whose own tolerance is tight (an entry summing large mesh
+        # torques that cancel, e.g. the sun's acceleration at some points, has a tolerance
+        # of its own of ~1e-10: an error that size is its round-off, not a wrong term)
+        tight = np.flatnonzero(tol < 1e-11 * np.abs(ref))
+        assert tight.size
+        k = int(tight[np.argmax(np.abs(ref[tight]))])
         got[k] *= 1 + 1e-10
         _, _, bad = _compare("rhs", got, ref, m.rhs, (tt, y, p), reference, (y, v, tabs, tt), rng)
         assert list(bad) == [k]
