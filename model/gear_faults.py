@@ -50,7 +50,9 @@ the constant-loss window).  The ratio comes from the gears' geometry whatever
 potential-energy stiffness; with the square wave it applies the geometry's fractional
 loss to it).  The passage is placed by the kinematic relation between the cracked gear's
 rotation and the mesh position (planet: the rolling relations with zero initial angles,
-exact up to the elastic deflections, about 1e-4 of a tooth period).  A planet tooth
+exact up to the elastic deflections, about 1e-4 of a tooth period) and snapped to the
+mesh table's pair whose pitch passage is nearest (pairs come into contact at whole mesh
+positions), so that the factor's steps fall where the table's do.  A planet tooth
 meets the sun and the ring on opposite flanks; the crack is applied to both meshes as a
 crack of the loaded side (for the mesh in which it is on the compression side, where a
 closed crack carries load, this overstates the loss).
@@ -285,9 +287,30 @@ class ToothCrack(FeatureKind):
                 (gears["planet"], gears["ring"])
             path = path_of_contact(g1, g2)
             s_pitch = (g1.r_base * math.tan(g1.pressure_angle) - path.start) / path.base_pitch
-            out.append(crack_ratio(g1, g2, crack, on, x * z / (2 * math.pi) + s_pitch,
+            # the mesh position at which the cracked tooth is at the pitch point, and the
+            # pair of the mesh table (pairs come into contact at whole s) it belongs to:
+            # the passage is that pair's, so the factor's steps fall on the table's
+            s_star = self._pitch_position(site, kind, values, model_values, gears)
+            j0 = round(s_star - s_pitch)
+            out.append(crack_ratio(g1, g2, crack, on, x * z / (2 * math.pi) + s_star - j0,
                                    float(spec["mesh"].get("smoothing", 0.04))))
         return out
+
+    @staticmethod
+    def _pitch_position(site, kind, values, v, gears):
+        """The mesh position ``s`` (cycles, :meth:`~epicycle.model.connections.Mesh.position`)
+        at which the cracked tooth passes the pitch point (``u = w/2``) on the ``kind``-planet
+        mesh, from the rolling relations with zero initial angles (module docstring)."""
+        zs, zp, zr = gears["sun"].teeth, gears["planet"].teeth, gears["ring"].teeth
+        start, gamma, two_pi = values["start"], v.get("gamma_rs", 0.0), 2 * math.pi
+        if site.part == "sun":
+            return -zs * start / two_pi
+        if site.part == "ring":
+            return zr * start / two_pi + gamma
+        psi = v[f"psi_{site.planet}"]
+        if kind == "sun":   # th_p - th_c = -(Z_s/Z_p)(th_s - th_c)
+            return (-zp * (psi + math.pi - start) - zs * psi) / two_pi
+        return (-zp * (psi - start) + zr * psi) / two_pi + gamma   # Z_r (th_r - th_c) = Z_p (...)
 
     def attach(self, site, handles, options):
         idx = {kind: handles.add_table(info)

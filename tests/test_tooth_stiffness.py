@@ -184,3 +184,39 @@ def test_recorded_stiffness_with_a_geometric_sun_crack(tmp_path):
         np.testing.assert_allclose(k_sun[:, i], exp, rtol=1e-9)
         seen += np.sum(exp < 0.99 * np.array([table_numeric(tables[0], x) for x in s_sun]))
     assert seen > 10   # the crack's passage was recorded
+
+
+@pytest.mark.parametrize("gear,start", [("sun", 0.0), ("sun", 0.37), ("ring", 0.11),
+                                        ("planet", 0.0), ("planet", 0.5)])
+def test_geometric_crack_passage_falls_on_the_mesh_tables_pairs(gear, start):
+    """The crack's factor leaves 1 where its pair comes into contact: at a whole mesh
+    position less half the engagement ramp (pairs of the mesh table engage at whole s),
+    on every mesh it acts on, for any ``start``."""
+    from epicycle.model import features
+    from epicycle.model.features import FaultSite
+    from epicycle.simulation import scenario as scn
+    sc = scn.load(ROOT / "scenarios" / "default.toml").with_overrides(
+        mesh={"stiffness": "geometry"})
+    data = dict(sc.data)
+    data["faults"] = [{"kind": "tooth_crack", "gear": gear, "depth_ratio": 0.8, "start": start}]
+    sc = scn.from_dict(data, sc.source)
+    kind = features.get("tooth_crack")
+    site = FaultSite("tooth_crack", 1 if gear == "planet" else 0, gear)
+    opts = scn.options(sc)
+    v, _ = scn.to_model(sc, opts)
+    vals = kind.validate({k: x for k, x in data["faults"][0].items() if k != "kind"},
+                         scn.fault_context(sc.data, scn.geometry(sc.data["bearing"])))
+    tables = kind.table_values(site, vals, opts, sc.data, v)
+    gears = {"sun": v["Z_s"], "ring": v["Z_r"], "planet": (v["Z_r"] - v["Z_s"]) / 2}
+    smooth = sc.data["mesh"].get("smoothing", 0.04)
+    u = 2 * math.pi * np.arange(tables[0].size) / tables[0].size
+    for (mesh_kind, _), tab in zip(kind._sides(site), tables):
+        s_star = kind._pitch_position(site, mesh_kind, vals, v, {
+            k: ts.Gear(int(z), M, 20 * DEG, B) for k, z in gears.items()})
+        s = s_star + (np.mod(u - vals["width"] / 2 + math.pi, 2 * math.pi) - math.pi) \
+            * gears[gear] / (2 * math.pi)
+        below = s[tab < 1 - 1e-9]
+        first = below.min()
+        # the ramp starts half its width before the whole position (one table step of slack)
+        step = gears[gear] / tab.size
+        assert abs(first + smooth / 2 - round(first + smooth / 2)) < step + 1e-9, (mesh_kind, first)
