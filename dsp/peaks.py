@@ -154,3 +154,18 @@ def check_resolution(n: int, fs: float, spacing_hz: float, spacing_name: str, *,
                          f"the lines read are {spacing_hz:.4g} Hz apart ({spacing_name}) and need "
                          f"at least {MIN_BINS} bins between them: a record of >= {need:.4g} s "
                          f"({int(np.ceil(need * fs))} samples)")
+
+
+def harmonic_share(x, fs: float, base: float, low: float = 0.5) -> tuple[float, float]:
+    """Share of the power of ``x`` (above ``low`` Hz, Hann window) within one bin of the
+    harmonics ``k base`` (k >= 1), and the share of the spectrum's bins those cover (the
+    share a signal without that family would have by chance)."""
+    from scipy.signal import get_window
+    x = np.asarray(x, dtype=float)
+    x = x - x.mean()
+    p = np.abs(np.fft.rfft(x * get_window("hann", len(x)))) ** 2
+    f = np.fft.rfftfreq(len(x), 1 / fs)
+    k = np.round(f / base)
+    near = (k >= 1) & (np.abs(f - k * base) <= f[1] - f[0])
+    band = f > low
+    return float(p[near & band].sum() / p[band].sum()), float(near[band].mean())

@@ -32,15 +32,13 @@ from __future__ import annotations
 
 import sympy as sp
 
-from .features import FeatureError, FeatureKind, Key, register
-from .gear_faults import GEARS, GearLineSignature
+from .features import FeatureError, Key, register
+from .gear_faults import GEAR_GENERATORS, GEARS, GearKind, GearLineSignature
 from .symbols import ParamInfo, param
 
 ECCENTRICITY_LIMIT = 0.02
 """Largest eccentricity as a fraction of the module (50 um on the default 2.5 mm module;
 ISO 1328 runout tolerances of medium-quality gears of this size are 10-40 um)."""
-
-GENERATORS = {"sun": "f_s_c", "planet": "f_o_c", "ring": "f_c"}
 
 
 class EccentricityTerm:
@@ -79,8 +77,10 @@ class EccentricityTerm:
 
 
 @register
-class GearEccentricity(FeatureKind):
+class GearEccentricity(GearKind):
     """An eccentric sun, planet or ring."""
+
+    what = "an eccentric {gear}"
 
     name = "gear_eccentricity"
     target = "mesh"
@@ -95,51 +95,17 @@ class GearEccentricity(FeatureKind):
             Key("phase", float, "rad", "direction of the offset in the gear's body (at zero "
                 "rotation)", default=0.0))
 
-    def site_planet(self, table, part):
-        return table.get("planet", 1) if part == "planet" else 0
-
-    def on_planet(self, site):
-        return site.part == "planet"
-
-    def check_site(self, site, options):
-        super().check_site(site, options)
-        from .component import ModelError
-        if site.part == "planet" and not 1 <= site.planet <= options.planets:
-            raise ModelError(f"options: fault gear_eccentricity on planet {site.planet!r}, the "
-                             f"model has planets 1..{options.planets}")
-        if site.part != "planet" and site.planet != 0:
-            raise ModelError(f"options: an eccentric {site.part} meets every planet: its site "
-                             f"has planet 0, not {site.planet!r}")
-
-    def validate(self, table, ctx):
-        gear = table.get("gear", "sun")
-        if "planet" in table and gear != "planet":
-            raise FeatureError("planet", table["planet"], f"applies to gear = \"planet\" only "
-                               f"(an eccentric {gear} meets every planet)")
-        return super().validate(table, ctx)
-
     def check(self, values, ctx):
-        module = getattr(ctx, "module", None)
+        module = ctx.module
         if module and values["eccentricity"] > ECCENTRICITY_LIMIT * module:
             raise FeatureError("eccentricity", values["eccentricity"],
                                f"must be at most {ECCENTRICITY_LIMIT:g} of the module "
                                f"({ECCENTRICITY_LIMIT * module:.3g} m): beyond it the linear "
                                "mesh (no backlash) no longer describes the gearbox")
 
-    def prefix(self, site):
-        return f"p{site.planet}_gear_eccentricity" if site.part == "planet" else \
-            f"{site.part}_gear_eccentricity"
-
-    def tex_label(self, site):
-        return (f"{site.planet}," if site.part == "planet" else "") + \
-            r"\mathrm{" + site.part + "}"
-
-    def tag(self, site):
-        return f"ge{site.part[0]}{site.planet if site.part == 'planet' else ''}"
-
     def line_signature(self, values: dict, n_balls: int) -> GearLineSignature:
         gear = values.get("gear", "sun")
-        g = GENERATORS[gear]
+        g = GEAR_GENERATORS[gear]
         return GearLineSignature(
             gear, g, family=f"{gear}_eccentricity",
             description=f"eccentric {gear}: its offset turns once per {{g}} period and adds "
@@ -153,11 +119,7 @@ class GearEccentricity(FeatureKind):
 
     def attach(self, site, handles, options):
         term = EccentricityTerm(self.prefix(site), site.part, self.tex_label(site))
-        for mesh in handles.meshes:
-            hit = (site.part == "sun" and mesh.kind == "sun") \
-                or (site.part == "ring" and mesh.kind == "ring") \
-                or (site.part == "planet" and mesh.planet is handles.planets[site.planet - 1])
-            if hit:
-                mesh.add_fault(term)
+        for mesh in self.engaged_meshes(site, handles):
+            mesh.add_fault(term)
         return [term]
 

@@ -152,9 +152,68 @@ class CrackTerm:
         return f
 
 
+GEAR_GENERATORS = {"sun": "f_s_c", "planet": "f_o_c", "ring": "f_c"}
+"""The rate (a key of :class:`epicycle.kinematics.PlanetaryFrequencies`) at which a gear
+turns relative to the carrier: a fault fixed on that gear meets its meshes at it."""
+
+
+class GearKind(FeatureKind):
+    """Base of the kinds that sit on a gear (structural key ``gear``): a fault of the sun
+    or the ring meets every planet (site planet 0), a planet's sits on that planet (1..N)
+    and acts on its two meshes.  Subclasses set :attr:`what` (``"a {gear} tooth"``)."""
+
+    what = "a {gear} gear fault"
+    """How the errors name the fault on a gear (``{gear}``: sun, planet, ring)."""
+
+    def site_planet(self, table, part):
+        return table.get("planet", 1) if part == "planet" else 0
+
+    def on_planet(self, site):
+        return site.part == "planet"
+
+    def check_site(self, site, options):
+        super().check_site(site, options)
+        from .component import ModelError
+        if site.part == "planet" and not 1 <= site.planet <= options.planets:
+            raise ModelError(f"options: fault {self.name} on planet {site.planet!r}, the model "
+                             f"has planets 1..{options.planets}")
+        if site.part != "planet" and site.planet != 0:
+            raise ModelError(f"options: {self.what.format(gear=site.part)} meets every planet: "
+                             f"its site has planet 0, not {site.planet!r}")
+
+    def validate(self, table, ctx):
+        gear = table.get("gear", "sun")
+        if "planet" in table and gear != "planet":
+            raise FeatureError("planet", table["planet"], f"applies to gear = \"planet\" only "
+                               f"({self.what.format(gear=gear)} meets every planet)")
+        return super().validate(table, ctx)
+
+    def prefix(self, site):
+        return f"p{site.planet}_{self.name}" if site.part == "planet" else \
+            f"{site.part}_{self.name}"
+
+    def tex_label(self, site):
+        return (f"{site.planet}," if site.part == "planet" else "") + \
+            r"\mathrm{" + site.part + "}"
+
+    def tag(self, site):
+        return f"{self.code}{site.part[0]}{site.planet if site.part == 'planet' else ''}"
+
+    @staticmethod
+    def engaged_meshes(site, handles):
+        """The meshes a fault on this site acts on: every sun-planet mesh (sun), that
+        planet's two (planet), every ring-planet mesh (ring)."""
+        return [m for m in handles.meshes
+                if (site.part == "sun" and m.kind == "sun")
+                or (site.part == "ring" and m.kind == "ring")
+                or (site.part == "planet" and m.planet is handles.planets[site.planet - 1])]
+
+
 @register
-class ToothCrack(FeatureKind):
+class ToothCrack(GearKind):
     """A cracked tooth on the sun, a planet or the ring."""
+
+    what = "a {gear} tooth crack"
 
     name = "tooth_crack"
     target = "mesh"
@@ -182,29 +241,6 @@ class ToothCrack(FeatureKind):
             Key("taper", float, "1", "Tukey taper of the window (0: the rectangle of a "
                 "constant loss; > 0 smooths its edges)", default=0.0, lo=0.0, hi=1.0))
 
-    def site_planet(self, table, part):
-        return table.get("planet", 1) if part == "planet" else 0
-
-    def on_planet(self, site):
-        return site.part == "planet"
-
-    def check_site(self, site, options):
-        super().check_site(site, options)
-        from .component import ModelError
-        if site.part == "planet" and not 1 <= site.planet <= options.planets:
-            raise ModelError(f"options: fault tooth_crack on planet {site.planet!r}, the model "
-                             f"has planets 1..{options.planets}")
-        if site.part != "planet" and site.planet != 0:
-            raise ModelError(f"options: a {site.part} tooth crack meets every planet: its site "
-                             f"has planet 0, not {site.planet!r}")
-
-    def validate(self, table, ctx):
-        gear = table.get("gear", "sun")
-        if "planet" in table and gear != "planet":
-            raise FeatureError("planet", table["planet"], f"applies to gear = \"planet\" only (a "
-                               f"{gear} tooth meets every planet)")
-        return super().validate(table, ctx)
-
     def resolve(self, table, ctx):
         out = super().resolve(table, ctx)
         if out.get("width") is None:
@@ -226,21 +262,10 @@ class ToothCrack(FeatureKind):
                                f"of the {values['gear']} ({3 * 2 * math.pi / z:.4g} rad): a crack "
                                "acts on one tooth's engagement")
 
-    def prefix(self, site):
-        return f"p{site.planet}_tooth_crack" if site.part == "planet" else \
-            f"{site.part}_tooth_crack"
-
-    def tex_label(self, site):
-        return (f"{site.planet}," if site.part == "planet" else "") + \
-            r"\mathrm{" + site.part + "}"
-
-    def tag(self, site):
-        return f"tc{site.part[0]}{site.planet if site.part == 'planet' else ''}"
-
     def line_signature(self, values: dict, n_balls: int) -> GearLineSignature:
         """The crack's :class:`GearLineSignature` from its scenario values."""
         gear = values.get("gear", "sun")
-        g = {"sun": "f_s_c", "planet": "f_o_c", "ring": "f_c"}[gear]
+        g = GEAR_GENERATORS[gear]
         return GearLineSignature(gear, g, family=f"{gear}_tooth_crack",
                                  description=f"{gear} tooth fault: the cracked tooth meets its "
                                  "meshes once per {g} period: k {g}, and c f_mesh +/- k {g}")
@@ -255,7 +280,7 @@ class ToothCrack(FeatureKind):
                 f"{pre}_start": values["start"], f"{pre}_taper": values["taper"]}
 
     @staticmethod
-    def _sides(site):
+    def sides(site):
         """The meshes the site's crack acts on: ``(mesh kind, cracked gear is gear 1 or 2 of
         that pair)`` (gear 1 is the sun of a sun-planet and the planet of a ring-planet)."""
         return {"sun": [("sun", 1)], "ring": [("ring", 2)],
@@ -267,13 +292,13 @@ class ToothCrack(FeatureKind):
         return [TableInfo(f"{pre}_{kind}_table", CRACK_TABLE_SIZE, "1",
                           f"{site.part} tooth crack: factor on the {kind}-planet mesh stiffness "
                           f"over one revolution of the {site.part} relative to the carrier")
-                for kind, _ in self._sides(site)]
+                for kind, _ in self.sides(site)]
 
     def table_values(self, site, values, options, spec, model_values):
         import numpy as np
         n = CRACK_TABLE_SIZE
         if values is None or values.get("depth_ratio") is None:
-            return [np.ones(n) for _ in self._sides(site)]
+            return [np.ones(n) for _ in self.sides(site)]
         from .reference import mesh_gears, planet_bore_radius
         from .tooth_stiffness import Crack, crack_ratio, path_of_contact
         gears = mesh_gears(spec, planet_bore_radius(spec))
@@ -282,11 +307,10 @@ class ToothCrack(FeatureKind):
         u = 2 * math.pi * np.arange(n) / n
         x = np.mod(u - values["width"] / 2 + math.pi, 2 * math.pi) - math.pi  # past the pitch point
         out = []
-        for kind, on in self._sides(site):
+        for kind, on in self.sides(site):
             g1, g2 = (gears["sun"], gears["planet"]) if kind == "sun" else \
                 (gears["planet"], gears["ring"])
-            path = path_of_contact(g1, g2)
-            s_pitch = (g1.r_base * math.tan(g1.pressure_angle) - path.start) / path.base_pitch
+            s_pitch = path_of_contact(g1, g2).pitch_position
             # the mesh position at which the cracked tooth is at the pitch point, and the
             # pair of the mesh table (pairs come into contact at whole s) it belongs to:
             # the passage is that pair's, so the factor's steps fall on the table's
@@ -314,12 +338,8 @@ class ToothCrack(FeatureKind):
 
     def attach(self, site, handles, options):
         idx = {kind: handles.add_table(info)
-               for (kind, _), info in zip(self._sides(site), self.tables(site, options))}
+               for (kind, _), info in zip(self.sides(site), self.tables(site, options))}
         term = CrackTerm(self.prefix(site), site.part, self.tex_label(site), idx)
-        for mesh in handles.meshes:
-            hit = (site.part == "sun" and mesh.kind == "sun") \
-                or (site.part == "ring" and mesh.kind == "ring") \
-                or (site.part == "planet" and mesh.planet is handles.planets[site.planet - 1])
-            if hit:
-                mesh.add_fault(term)
+        for mesh in self.engaged_meshes(site, handles):
+            mesh.add_fault(term)
         return [term]

@@ -249,9 +249,7 @@ def tooth(g: Gear, n: int = 1500) -> Tooth:
         da = (a1 - a0 + math.pi) % (2 * math.pi) - math.pi
         ang = a0 + da * np.linspace(0.0, 1.0, 400)
         ax, ay = cx + rho * np.cos(ang), cy + rho * np.sin(ang)
-        keep = np.abs(fr - fr[i_t]) > 0   # the flank beyond the tangency point
-        after = (fr > fr[i_t]) if not g.internal else (fr < fr[i_t])
-        keep &= after
+        keep = (fr > fr[i_t]) if not g.internal else (fr < fr[i_t])   # flank past the fillet
         x = np.concatenate([ax, fx[keep]])
         y = np.concatenate([ay, fy[keep]])
         rad = np.concatenate([np.hypot(ax, ay), fr[keep]])
@@ -400,6 +398,11 @@ class Path:
     def contact_ratio(self):
         return self.length / self.base_pitch
 
+    @property
+    def pitch_position(self):
+        """Mesh cycles from a pair's coming into contact to its passing the pitch point."""
+        return (self.g1.r_base * math.tan(self.g1.pressure_angle) - self.start) / self.base_pitch
+
     def radii(self, xi):
         rho1 = self.start + np.asarray(xi, dtype=float)
         rho2 = (rho1 + self.offset) if self.g2.internal else (self.offset - rho1)
@@ -440,18 +443,6 @@ class MeshStiffness:
     @property
     def mean(self):
         return float(np.mean(self.stiffness))
-
-    def summary(self) -> dict:
-        out = {"name": self.name, "contact_ratio": self.contact_ratio, "mean": self.mean,
-               "min": float(np.min(self.stiffness)), "max": float(np.max(self.stiffness)),
-               "angle": (2 * np.pi * self.s).tolist(), "stiffness": self.stiffness.tolist()}
-        if self.cracked is not None:
-            out["cracked_mean"] = float(np.mean(self.cracked["stiffness"]))
-            out["healthy_mean_over_passage"] = float(np.mean(self.cracked["healthy"]))
-            out["crack"] = {k: self.cracked[k] for k in ("gear", "depth_ratio", "angle")}
-            out["cracked_s"] = self.cracked["s"].tolist()
-            out["cracked_stiffness"] = self.cracked["stiffness"].tolist()
-        return out
 
 
 def pair_stiffness(path: Path, xi, crack: Crack | None = None, crack_on: int = 1,
@@ -516,14 +507,9 @@ def mesh_stiffness(g1: Gear, g2: Gear, size: int = 256, name: str = "mesh",
     eps = path.contact_ratio
     teeth = (tooth(g1), tooth(g2))
     s = np.arange(size) / size
-    k = np.zeros(size)
-    for j in range(0, -int(math.ceil(eps + smoothing)) - 1, -1):
-        x = s - j
-        w = _engagement(x, eps, smoothing)
-        on = w > 0
-        if np.any(on):
-            xi = np.clip(x[on], 0.0, eps * (1 - 1e-12)) * path.base_pitch
-            k[on] += w[on] * pair_stiffness(path, xi, teeth=teeth)
+    # every pair whose passage (with its ramps) reaches [0, 1), the next cycle's rising
+    # ramp before s = 1 included
+    k = _pair_sum(path, s, teeth, smoothing)
     xs = np.linspace(0.0, eps, passage_points, endpoint=False)
     kp = pair_stiffness(path, xs * path.base_pitch, teeth=teeth)
     out = MeshStiffness(name, eps, s, k, {"xi_cycles": xs, "stiffness": kp})

@@ -61,7 +61,7 @@ def mesh_report(sc) -> dict:
             kd = features.get("tooth_crack")
             vals = kd.validate({x: y for x, y in f.items() if x != "kind"}, ctx)
             site = kd.site(f)
-            sides = dict(kd._sides(site))
+            sides = dict(kd.sides(site))
             if kind not in sides:
                 continue
             gear_z = gears[vals["gear"]].teeth
@@ -74,7 +74,7 @@ def mesh_report(sc) -> dict:
                 ratio = crack_ratio(a, b, crack, sides[kind], xs,
                                     float(d["mesh"].get("smoothing", 0.04)))
             else:   # the constant loss over its window, centred on the pitch point
-                s_pitch = (a.r_base * math.tan(a.pressure_angle) - path.start) / path.base_pitch
+                s_pitch = path.pitch_position
                 half = vals["width"] * gear_z / (4 * math.pi)
                 xs = np.linspace(s_pitch - half - 0.5, s_pitch + half + 0.5, 8 * size)
                 ratio = np.where(np.abs(xs - s_pitch) < half, 1 - vals["stiffness_loss"], 1.0)

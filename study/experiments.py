@@ -47,6 +47,7 @@ from pathlib import Path
 import numpy as np
 
 from epicycle.dsp.envelope import amplitude_spectrum
+from epicycle.dsp.peaks import harmonic_share
 
 from . import analysis as an
 from .runner import run_study
@@ -353,7 +354,7 @@ def cracks(out: Path, workers: int = 2, record: dict | None = None,
         h, _ = _signal(clean_dir / f"healthy-{d['mode']}.h5", "carrier_speed")
         freqs = gear_fault_frequencies(run.frequencies(sc), planets=3)
         row = {"gear": d["gear"], "form": d["form"],
-               "family_share": _family_share(x - h, fs, freqs[f"{d['gear']}_tooth_c"]),
+               "family_share": harmonic_share(x - h, fs, freqs[f"{d['gear']}_tooth_c"])[0],
                "difference_rms": float(np.std(x - h)), "healthy_rms": float(np.std(h))}
         for name, scen in sets.items():
             if name == "clean":
@@ -402,18 +403,6 @@ def _signal(path, channel):
     import h5py
     with h5py.File(path) as fh:
         return np.asarray(fh[f"signals/{channel}"], dtype=float), float(fh.attrs["fs"])
-
-
-def _family_share(d, fs, base):
-    """Share of the power of ``d`` (above 0.5 Hz) within one bin of ``k base``."""
-    from scipy.signal import get_window
-    d = d - d.mean()
-    p = np.abs(np.fft.rfft(d * get_window("hann", len(d)))) ** 2
-    f = np.fft.rfftfreq(len(d), 1 / fs)
-    k = np.round(f / base)
-    near = (k >= 1) & (np.abs(f - k * base) <= f[1] - f[0])
-    band = f > 0.5
-    return float(p[near & band].sum() / p[band].sum())
 
 
 def _write(out, name, md, data):

@@ -24,6 +24,7 @@ import numpy as np
 import pytest
 from scipy.signal import get_window
 
+from epicycle.dsp.peaks import harmonic_share
 from epicycle.kinematics import gear_fault_frequencies
 from epicycle.simulation import run
 from epicycle.simulation import scenario as scn
@@ -45,18 +46,6 @@ def healthy(tmp_path_factory):
     return run.simulate(sc, out, variant="all-faults", progress=False)
 
 
-def _family_fraction(d, fs, base):
-    """Share of the power of ``d`` within one bin of the harmonics of ``base``, and the
-    share of the spectrum those bins cover."""
-    d = d - d.mean()
-    p = np.abs(np.fft.rfft(d * get_window("hann", len(d)))) ** 2
-    f = np.fft.rfftfreq(len(d), 1 / fs)
-    k = np.round(f / base)
-    near = (k >= 1) & (np.abs(f - k * base) <= f[1] - f[0])
-    band = f > 0.5
-    return p[near & band].sum() / p[band].sum(), near[band].mean()
-
-
 @pytest.mark.parametrize("gear", ["sun", "planet", "ring"])
 def test_crack_power_sits_on_its_gears_tooth_frequency(gear, healthy, tmp_path):
     sc = scn.load(ROOT / "scenarios" / f"{gear}_tooth_crack.toml").with_overrides(
@@ -68,11 +57,11 @@ def test_crack_power_sits_on_its_gears_tooth_frequency(gear, healthy, tmp_path):
     assert np.std(d) > 1e-3 * np.std(h)   # the crack does something
     freqs = gear_fault_frequencies(run.frequencies(sc), planets=3)
     own = freqs[f"{gear}_tooth_c"]
-    frac, cover = _family_fraction(d, fs, own)
+    frac, cover = harmonic_share(d, fs, own)
     assert cover < 0.25, (gear, cover)
     assert frac >= 0.8, (gear, own, frac)
     for other in {"sun", "planet", "ring"} - {gear}:
-        f_o, cov_o = _family_fraction(d, fs, freqs[f"{other}_tooth_c"])
+        f_o, cov_o = harmonic_share(d, fs, freqs[f"{other}_tooth_c"])
         assert f_o < 0.5 * frac, (gear, other, f_o)
     # the catalogue (epicycle lines) places the crack's strongest lines in its own family
     from epicycle.lines import scenario_catalogue
@@ -86,7 +75,7 @@ def test_crack_power_sits_on_its_gears_tooth_frequency(gear, healthy, tmp_path):
         assert ln is not None and ln.family == f"{gear}_tooth_crack", (gear, f[i], ln)
     if gear == "sun":   # the issue's number: f_s - f_c = 17.507 Hz in the default gearbox
         assert freqs["sun_tooth_c"] / 3 == pytest.approx(17.507, abs=1e-3)
-        frac1, cover1 = _family_fraction(d, fs, freqs["sun_tooth_c"] / 3)
+        frac1, cover1 = harmonic_share(d, fs, freqs["sun_tooth_c"] / 3)
         assert frac1 >= 0.8 and cover1 < 0.25, (frac1, cover1)
 
 

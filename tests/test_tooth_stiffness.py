@@ -210,7 +210,7 @@ def test_geometric_crack_passage_falls_on_the_mesh_tables_pairs(gear, start):
     gears = {"sun": v["Z_s"], "ring": v["Z_r"], "planet": (v["Z_r"] - v["Z_s"]) / 2}
     smooth = sc.data["mesh"].get("smoothing", 0.04)
     u = 2 * math.pi * np.arange(tables[0].size) / tables[0].size
-    for (mesh_kind, _), tab in zip(kind._sides(site), tables):
+    for (mesh_kind, _), tab in zip(kind.sides(site), tables):
         s_star = kind._pitch_position(site, mesh_kind, vals, v, {
             k: ts.Gear(int(z), M, 20 * DEG, B) for k, z in gears.items()})
         s = s_star + (np.mod(u - vals["width"] / 2 + math.pi, 2 * math.pi) - math.pi) \
