@@ -10,8 +10,12 @@ signals or :class:`~epicycle.dsp.peaks.LineSpectrum` objects.  The definitions
   40 dB of the strongest line) that the healthy record of the same operating point does
   not hold: the healthy amplitude within +/- 1 bin is at least :data:`FAULT_ONLY_DB`
   below.  They are what the fault adds at positions the healthy machine has no line.
+  Each line's frequency is refined to a fraction of a bin
+  (:func:`~epicycle.dsp.peaks.refine`), so that "at a position" can be tested more
+  finely than the bin.
 * **line evidence** (:func:`line_evidence`): the amplitude-weighted fraction of the
-  fault-only lines that lie within one bin of a set of positions (a catalogue), beside
+  fault-only lines that lie within :data:`LINE_TOL_BINS` of a bin of a set of positions
+  (a catalogue), beside
   the same statistic for null position sets (wrong catalogues); ``p = (1 + #{null >=
   statistic}) / (1 + n_null)``.
 * **coupling measures** (:func:`couple`): how much of each single fault's own signature
@@ -49,7 +53,7 @@ import numpy as np
 
 from . import _checks
 from .coherence import msc
-from .peaks import LineSpectrum, line_spectrum, strong_lines
+from .peaks import LineSpectrum, line_spectrum, refine, strong_lines
 
 FAULT_ONLY_DB = 20.0
 """A fault-only line stands at least this much above the healthy record there, dB (at
@@ -59,6 +63,16 @@ UNIQUE_BINS = 4
 """A unique line lies at least this many bins from every other single fault's
 fault-only lines: the half-width of the 4-term Blackman-Harris main lobe, so that no
 other fault's line leaks into its reading."""
+
+LINE_TOL_BINS = 0.25
+"""A fault-only line is at a position when its refined frequency lies within this many
+bins of it.  The refinement places a line within 0.004 bin; on the study's records the
+lines a true catalogue explains lie within 0.05 bin of its positions in 13 of 15 faults
+(0.22 at most), and the chance that a wrong position set catches a line grows with the
+tolerance (docs/lines.md, section 8: with one whole bin a copy of the outer spall's
+positions shifted by 1.7 Hz caught 5 of its 16 fault-only lines, with a quarter bin none).
+For measured records whose speed is known less well, widen it (``epicycle couple
+--line-tol``)."""
 
 MIN_LINES = 3
 """Fewest unique lines per fault for a measure to rank (below it: not significant)."""
@@ -80,8 +94,9 @@ MEASURES = ("retention", "coherence")
 
 @dataclass
 class FaultOnlyLines:
-    """Fault-only lines of a record: ``frequencies`` (Hz), ``amplitudes`` (the record's)
-    and ``healthy`` (the healthy record's amplitude within +/- 1 bin)."""
+    """Fault-only lines of a record: ``frequencies`` (Hz, refined to a fraction of a bin),
+    ``amplitudes`` (the record's, at the line's bin) and ``healthy`` (the healthy record's
+    amplitude within +/- 1 bin)."""
 
     frequencies: np.ndarray
     amplitudes: np.ndarray
@@ -119,7 +134,7 @@ def fault_only_lines(spec: LineSpectrum, healthy: LineSpectrum, *,
     h = np.nan_to_num(healthy.at(f, 1))
     keep = h * 10 ** (margin_db / 20) <= a
     order = np.argsort(f[keep])
-    return FaultOnlyLines(f[keep][order], a[keep][order], h[keep][order])
+    return FaultOnlyLines(refine(spec, f[keep][order]), a[keep][order], h[keep][order])
 
 
 def near(freqs, positions, tol: float) -> np.ndarray:
@@ -321,7 +336,8 @@ def _rank(name, values: dict, lines: dict, rng, n_boot, alpha, p_evidence) -> Me
 
 def couple(combined, singles: dict, healthy, positions: dict, *, fs: float,
            nperseg: int | None = None, noverlap: int | None = None,
-           margin_db: float = FAULT_ONLY_DB, tol_bins: int = 1, unique_bins: int = UNIQUE_BINS,
+           margin_db: float = FAULT_ONLY_DB, tol_bins: int = 1,
+           line_tol_bins: float = LINE_TOL_BINS, unique_bins: int = UNIQUE_BINS,
            measures=MEASURES, alpha: float = ALPHA, n_boot: int = N_BOOT,
            evidence_shifts=EVIDENCE_SHIFTS,
            rng: np.random.Generator | None = None) -> CouplingResult:
@@ -343,7 +359,10 @@ def couple(combined, singles: dict, healthy, positions: dict, *, fs: float,
         Coherence segments (default: ``n // 4`` rounded down to a power of two, half
         overlap: 7 segments).
     margin_db, tol_bins, unique_bins
-        Fault-only margin (dB), position tolerance and unique-line exclusion (bins).
+        Fault-only margin (dB), the half-width over which a line's amplitude is read and
+        the unique-line exclusion (bins).
+    line_tol_bins : float
+        A fault-only line is at a position within this many bins (:data:`LINE_TOL_BINS`).
     evidence_shifts : sequence of float
         Offsets (Hz) of the shifted positions each fault's positions are tested against
         (default :data:`EVIDENCE_SHIFTS`).
@@ -366,6 +385,7 @@ def couple(combined, singles: dict, healthy, positions: dict, *, fs: float,
     if bad:
         raise ValueError(f"measures {bad} unknown; choose from {list(MEASURES)}")
     tol_bins = _checks.integer(tol_bins, "tol_bins", 0)
+    line_tol_bins = _checks.positive(line_tol_bins, "line_tol_bins")
     unique_bins = _checks.integer(unique_bins, "unique_bins", 0)
     n_boot = _checks.integer(n_boot, "n_boot", 10)
     _checks.fraction(alpha, "alpha", 0.0, 1.0, closed_high=False)
@@ -382,8 +402,8 @@ def couple(combined, singles: dict, healthy, positions: dict, *, fs: float,
     spec = {k: line_spectrum(v, fs=fs) for k, v in sig.items()}
     df = spec_c.resolution
     fo = {k: fault_only_lines(s, spec_h, margin_db=margin_db) for k, s in spec.items()}
-    uniq = unique_lines(fo, positions, tol_bins * df, unique_bins * df)
-    tol = max(tol_bins, 1) * df
+    tol = line_tol_bins * df
+    uniq = unique_lines(fo, positions, tol, unique_bins * df)
     evidence = {k: line_evidence(fo[k], positions[k],
                                  {d: np.asarray(positions[k], dtype=float) + d
                                   for d in evidence_shifts}, tol=tol)

@@ -99,6 +99,31 @@ def strong_lines(spec: LineSpectrum, *, factor: float = STRONG_FACTOR,
     return f[idx[np.argsort(a[idx])[::-1]]]
 
 
+def refine(spec: LineSpectrum, freqs) -> np.ndarray:
+    """Each line's frequency (Hz) to a fraction of a bin: the vertex of the parabola
+    through the log amplitudes of its bin and the two beside it.
+
+    ``freqs`` are bin frequencies of local maxima (as :func:`strong_lines` gives).  The
+    4-term Blackman-Harris main lobe is close to a Gaussian, whose logarithm is a
+    parabola: a line anywhere in its bin is placed within 0.004 bin of its frequency,
+    also beside a line 4.4 bins away (tests/test_coupling.py).  A line at the edge of the
+    spectrum keeps its bin frequency.
+    """
+    f = np.atleast_1d(np.asarray(freqs, dtype=float))
+    df = spec.resolution
+    k = np.rint((f - spec.frequencies[0]) / df).astype(int)
+    out = f.copy()
+    ok = (k >= 1) & (k <= spec.frequencies.size - 2)
+    if not np.any(ok):
+        return out
+    la = np.log(np.maximum(spec.amplitude, np.finfo(float).tiny))
+    lo, mid, hi = la[k[ok] - 1], la[k[ok]], la[k[ok] + 1]
+    curv = lo - 2 * mid + hi
+    d = np.where(curv < 0, 0.5 * (lo - hi) / np.where(curv < 0, curv, -1.0), 0.0)
+    out[ok] = spec.frequencies[k[ok]] + np.clip(d, -0.5, 0.5) * df
+    return out
+
+
 def largest_peaks(spec: LineSpectrum, n: int = 3) -> np.ndarray:
     """The ``n`` highest local maxima of ``spec`` in its band (Hz, strongest first),
     whatever their level."""

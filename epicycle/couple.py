@@ -72,7 +72,7 @@ def kind_table(spec: str, flag: str = "--kind") -> dict:
 
 def couple_files(combined, singles: dict, *, reference, channel=None, fs=None, kinds=None,
                  gearbox=None, teeth=None, bearing=None, geometry=None, planets=None,
-                 carrier_rpm=None, input_rpm=None, seed: int = 0) -> dict:
+                 carrier_rpm=None, input_rpm=None, line_tol=None, seed: int = 0) -> dict:
     """The coupling measures of files (the ``--json`` output); see the module docstring."""
     from epicycle.dsp import coupling as dc
     from epicycle.dsp.io import read_signal, resolve
@@ -80,6 +80,10 @@ def couple_files(combined, singles: dict, *, reference, channel=None, fs=None, k
     from epicycle.study.analysis import envelope
     from epicycle.study.coupling import evidence_positions, family_name
     kinds = dict(kinds or {})
+    line_tol = dc.LINE_TOL_BINS if line_tol is None else line_tol
+    if isinstance(line_tol, bool) or not isinstance(line_tol, (int, float)) \
+            or not 0 < line_tol <= 1:
+        raise ValueError(f"--line-tol {line_tol!r} must be a number of bins in (0, 1]")
     if not singles:
         raise ValueError("give at least one --single NAME=FILE")
     if reference is None:
@@ -162,7 +166,7 @@ def couple_files(combined, singles: dict, *, reference, channel=None, fs=None, k
 
     res = dc.couple(env(meas["combined"].signal),
                     {nm: env(meas[f"single {nm}"].signal) for nm in singles},
-                    env(meas["reference"].signal), positions, fs=fs,
+                    env(meas["reference"].signal), positions, fs=fs, line_tol_bins=line_tol,
                     rng=np.random.default_rng(seed))
     out = {"combined": str(combined), "reference": str(reference), "fs": fs,
            "channel": meas["combined"].channel, "singles": described, **res.as_dict()}
@@ -188,7 +192,7 @@ def cmd_couple(args) -> int:
     out = couple_files(args.combined, singles, reference=args.reference, channel=args.channel,
                        fs=args.fs, kinds=kinds, gearbox=args.gearbox, teeth=args.teeth,
                        bearing=args.bearing, planets=args.planets, carrier_rpm=args.carrier_rpm,
-                       input_rpm=args.input_rpm)
+                       input_rpm=args.input_rpm, line_tol=args.line_tol)
     if args.json:
         print(json.dumps(out, indent=1))
         return 0
@@ -223,5 +227,8 @@ def register(sub):
     p.add_argument("--planets", type=int)
     p.add_argument("--carrier-rpm", type=_finite)
     p.add_argument("--input-rpm", type=_finite)
+    p.add_argument("--line-tol", type=_finite, metavar="BINS",
+                   help="a fault-only line is at a position within this many bins (default "
+                   "0.25; widen it when the speed is known less well)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_couple)

@@ -45,6 +45,11 @@ REPORTED_SHIFTS = (1.7, -1.7, 3.1, -3.1)
 """Offsets whose shifted-catalogue count fraction ``lines.json`` reports one by one (the
 offsets of the review that found the old accounting passing a wrong catalogue), Hz."""
 
+SHIFTED_LIMIT = 0.2
+"""The share of a fault's fault-only lines a shifted catalogue may explain (issue 21's
+target); offsets above it are listed in ``lines.json`` with their overlap with the true
+positions."""
+
 PERTURB = 0.02
 """Relative perturbation of the kinematics of the perturbed null catalogues."""
 
@@ -164,26 +169,49 @@ def line_evidence(single, healthy, others, bounds) -> dict:
     fo = dc.fault_only_lines(single.spectrum, healthy.spectrum)
     fam = family_name(single.faults, single.n_balls)
     pos = evidence_positions(single.catalogue, fam)
-    tol = single.spectrum.resolution
+    tol = dc.LINE_TOL_BINS * single.spectrum.resolution
     nulls = null_positions(single.frequencies, single.n_balls, single.faults, others, bounds,
                            tol=tol)
     ev = dc.line_evidence(fo, pos, nulls, tol=tol)
     out = ev.summary()
     shifted = {n: dc.near(fo.frequencies, p, tol).mean() if len(fo) else 0.0
                for n, p in nulls.items() if n.startswith("shift")}
-    lo, hi = single.spectrum.band
-    grid = np.arange(math.ceil(lo / tol), math.floor(hi / tol) + 1) * tol
     worst = max(shifted, key=shifted.get)
+    cov = coverage(pos, tol, single.spectrum.band)
+    # an offset whose copy explains more than SHIFTED_LIMIT: how often its shifted
+    # positions fall on the true ones, over the chance rate (the coverage): far above 1,
+    # the offset is a near-translation of the family's own lattice, which no position
+    # test can tell from the true catalogue
+    over = [{"offset_hz": float(n.split()[1]), "fraction": round(float(v), 4),
+             "on_own_positions": round(float(dc.near(nulls[n], pos, tol).mean()
+                                             / max(cov, 1e-12)), 1)}
+            for n, v in shifted.items() if v > SHIFTED_LIMIT]
     out.update(shifted_count_fraction={"mean": round(float(np.mean(list(shifted.values()))), 4),
                                        "max": round(float(shifted[worst]), 4), "max_name": worst,
                                        "at": {n: round(float(shifted[n]), 4) for n in
                                               (f"shift {d:+.2f} Hz" for d in REPORTED_SHIFTS)
-                                              if n in shifted}},
-               coverage=round(float(dc.near(grid, pos, tol).mean()), 4),
+                                              if n in shifted},
+                                       "over_limit": over},
+               coverage=round(cov, 4),
                lines_hz=[round(float(x), 4) for x in fo.frequencies],
                explained_hz=[round(float(x), 4) for x in fo.frequencies[dc.near(fo.frequencies,
                                                                                 pos, tol)]])
     return out
+
+
+def coverage(positions, tol: float, band) -> float:
+    """Share of ``band`` (Hz) within ``tol`` Hz of a position: the chance that a line
+    placed at random in the band is "explained"."""
+    lo, hi = band
+    p = np.sort(np.asarray(positions, dtype=float))
+    a, b = np.clip(p - tol, lo, hi), np.clip(p + tol, lo, hi)
+    total, end = 0.0, lo
+    for x, y in zip(a, b):
+        x = max(x, end)
+        if y > x:
+            total += y - x
+            end = y
+    return total / (hi - lo) if hi > lo else 0.0
 
 
 # ---- coupling ------------------------------------------------------------------------------

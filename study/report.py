@@ -321,14 +321,18 @@ def _evidence_section(descs, acc):
     md = ["## Line evidence of the single faults", "",
           "Fault-only lines: strong lines of the single-fault record that the healthy record "
           f"does not hold (>= {cp.dc.FAULT_ONLY_DB:g} dB below).  Statistic: the "
-          "amplitude-weighted fraction of them within one bin of the fault's catalogue "
+          "amplitude-weighted fraction of them whose refined frequency lies within "
+          f"{cp.dc.LINE_TOL_BINS:g} bin of the fault's catalogue "
           f"positions (primary tier and mixing order <= {cp.MIX_ORDER}).  Nulls: the same "
           "positions shifted by +/- 1-5 Hz (0.05 Hz steps), the kinematics perturbed by "
           f"+/- {cp.PERTURB:.0%} (outer race, cage, spin; those that move the family's "
           "primary lines), and the families of other fault kinds; p = (1 + #null >= "
           "statistic) / (1 + nulls).  Shifted: the count fraction of the fault-only lines a "
           "shifted catalogue explains: the mean over the offsets, the largest at +/- 1.7 and "
-          "+/- 3.1 Hz, and the worst offset.", "",
+          "+/- 3.1 Hz, and the worst offset; an offset whose copy explains more than "
+          f"{cp.SHIFTED_LIMIT:g} is listed below the table with how often its shifted positions "
+          "fall on the true ones over the chance rate (far above 1: a near-translation of "
+          "the family's own lattice).", "",
           "| scenario | fault-only lines | explained | statistic | nulls: mean / q95 / max (which) "
           "| p | shifted: mean / at 1.7, 3.1 Hz / worst (offset) | coverage |",
           "|---|---|---|---|---|---|---|---|"]
@@ -342,6 +346,14 @@ def _evidence_section(descs, acc):
                   f"({n['max_name']}) | {e['p_value']:.4f} | {sh['mean']:.3f} / "
                   f"{max(sh['at'].values(), default=0.0):.3f} / {sh['max']:.3f} "
                   f"({sh['max_name']}) | {e['coverage']:.3f} |")
+    md.append("")
+    for d in descs:
+        e = acc.get(d["id"], {}).get("evidence")
+        over = (e or {}).get("shifted_count_fraction", {}).get("over_limit", [])
+        if over:
+            md.append(f"* {d['id']}: " + ", ".join(
+                f"{o['offset_hz']:+.2f} Hz explains {o['fraction']:.2f} (its positions on the "
+                f"true ones {o['on_own_positions']:g} x chance)" for o in over))
     md.append("")
     return md
 

@@ -109,12 +109,13 @@ def test_positions_off_the_lines_give_no_significant_ranking(records, shift):
 
 
 def test_random_positions_that_catch_a_few_lines_are_not_significant(records):
-    """Dense random positions (1500 in 5-900 Hz: a third of the band within one bin) catch
+    """Dense random positions (6000 in 5-900 Hz: a third of the band within
+    ``LINE_TOL_BINS`` of one) catch
     genuine lines by chance, and the order read at them is clear (p_order small); their
     shifted copies explain the lines as well, so the line evidence fails and the ranking
     is not significant."""
     rng = np.random.default_rng(3)
-    pos = {"A": np.sort(rng.uniform(5, 900, 1500)), "B": np.sort(rng.uniform(5, 900, 1500))}
+    pos = {"A": np.sort(rng.uniform(5, 900, 6000)), "B": np.sort(rng.uniform(5, 900, 6000))}
     res = dc.couple(_mix(records, 10.0), {"A": records["a"], "B": records["b"]}, records["h"],
                     pos, fs=FS)
     m = res.measures["retention"]
@@ -300,3 +301,37 @@ def test_odd_ball_waviness_keeps_its_second_harmonic_with_two_harmonics():
     f = {"kind": "ball_waviness", "planet": 1, "order": 7, "amp0": 0.0, "amp": 1e-6, "ball": 1}
     assert fault_signatures([f], 8)[0][1].spin_step == 0
     assert fault_signatures([f], 8, harmonics=2)[0][1].spin_step == 14
+
+
+@pytest.mark.parametrize("offset", [0.0, 0.13, 0.27, 0.41, 0.5])
+def test_refine_places_a_line_within_a_fraction_of_a_bin(offset):
+    """A line anywhere in its bin, with a neighbour 4.4 bins away (the study's closest
+    clusters, 0.55 Hz at 8 s), is placed within 0.005 bin: the 4-term Blackman-Harris
+    main lobe is nearly Gaussian, so its log is nearly a parabola."""
+    from epicycle.dsp.peaks import refine, strong_lines
+    f0 = (1000 + offset) / T
+    x = np.cos(2 * np.pi * f0 * t) + 0.3 * np.cos(2 * np.pi * (f0 + 0.55) * t)
+    spec = line_spectrum(x, fs=FS)
+    top = strong_lines(spec)[0]
+    assert abs(top - f0) > 0.01 / T or offset == 0.0
+    assert abs(refine(spec, [top])[0] - f0) < 0.005 / T
+
+
+def test_positions_half_a_bin_off_are_not_the_lines(records):
+    """The fault-only lines are refined, so a position set 0.45 bin off the true lines
+    (which a whole-bin tolerance would accept) explains none of them, and the true set
+    explains all."""
+    sa, sh = line_spectrum(records["a"], fs=FS), line_spectrum(records["h"], fs=FS)
+    fo = dc.fault_only_lines(sa, sh)
+    tol = dc.LINE_TOL_BINS / T
+    assert dc.explained_fraction(fo, A_HZ, tol) == pytest.approx(1.0)
+    off = np.asarray(A_HZ) + 0.45 / T
+    assert dc.explained_fraction(fo, off, 1 / T) == pytest.approx(1.0)
+    assert dc.explained_fraction(fo, off, tol) == 0.0
+
+
+def test_coverage_is_the_share_of_the_band_near_a_position():
+    from epicycle.study.coupling import coverage
+    assert coverage([10.0, 20.0], 0.5, (0.0, 100.0)) == pytest.approx(0.02)
+    assert coverage([10.0, 10.4], 0.5, (0.0, 100.0)) == pytest.approx(0.014)   # overlap once
+    assert coverage([0.1], 0.5, (0.0, 100.0)) == pytest.approx(0.006)          # clipped
