@@ -53,7 +53,7 @@ def _closed_form(expr):
 
 
 def main():
-    from epicycle.codegen.build import ALL_FAULTS, get_variant
+    from epicycle.codegen.variants import ALL_FAULTS, get_variant
     from epicycle.model import ModelOptions, build
     from epicycle.model.reference import default_tables
     sys.path.insert(0, str(ROOT / "tests"))
@@ -65,7 +65,7 @@ def main():
     # ---- build times: cold in an empty folder, warm = the no-op second build ----------
     with tempfile.TemporaryDirectory() as tmp:
         env = dict(os.environ, EPICYCLE_GENERATED_DIR=tmp)
-        code = ("from epicycle.codegen.build import get_variant, ALL_FAULTS\n"
+        code = ("from epicycle.codegen.variants import get_variant, ALL_FAULTS\n"
                 "from epicycle.model import ModelOptions\n"
                 "m = get_variant(ModelOptions(faults=ALL_FAULTS), verbose=True)\n")
         t0 = time.perf_counter()

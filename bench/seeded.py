@@ -15,7 +15,7 @@ ROOT = Path(__file__).resolve().parent.parent
 def seeded_all_faults():
     """``(m, system, v, p, y)``: the compiled variant, its system, the parameter values,
     the packed parameters and the state, from ``default_rng(7)``."""
-    from epicycle.codegen.build import ALL_FAULTS, get_variant
+    from epicycle.codegen.variants import ALL_FAULTS, get_variant
     from epicycle.model import ModelOptions, build
     sys.path.insert(0, str(ROOT / "tests"))
     from test_codegen import random_state, random_values  # seeded helpers of the test suite

@@ -2,10 +2,11 @@
 
 Two hashes, so that nothing stale ever runs and nothing unchanged is recompiled:
 
-* the **source key** (:func:`variant_hash`) of a variant hashes every Python source under
-  ``model/`` and ``codegen/`` (found by glob, so that a new module is never missed),
-  the shared kinematics (``epicycle/kinematics.py``), the templates, the generator and
-  numpy versions and the variant's structural options.  ``generated/keys/<key>.json``
+* the **source key** (:func:`variant_hash`) of a variant hashes the sources it can
+  depend on (:func:`variant_sources`: the code generator and its templates, the core
+  model and everything it imports, found from the syntax trees so that a new module is
+  never missed, and the modules of the fault kinds the variant carries), the generator
+  and numpy versions and the variant's structural options.  ``generated/keys/<key>.json``
   names the compiled module built (or found) for it: a lookup without any derivation.
 * the **code hash** (:func:`code_hash`) hashes what is compiled: the printed kernels, the
   metadata the wrapper exposes, the options and the code generator's own sources
@@ -68,12 +69,47 @@ def file_hashes() -> dict[str, str]:
     return {k: source_digest(p) for k, p in source_files().items()}
 
 
+CORE_SOURCES = ("model/__init__.py", "model/planetary.py")
+"""Where a variant's derivation starts: every variant depends on these and on what they
+import (:func:`epicycle.sources.closure`), and on the modules of the kinds it carries."""
+
+_SOURCES: dict = {}
+
+
+def variant_sources(options: dict) -> list[str]:
+    """The source files a variant's compiled code can depend on (names as in
+    :func:`source_files`; a kind's module outside the repository by its absolute path):
+    the code generator (``codegen/`` and its templates), the core model and what it
+    imports, and the module of each kind the variant carries with what that imports.
+    A module the variant does not reach (a kind it does not carry, the documentation
+    writer) is not part of its key: adding a kind rebuilds only the variants that carry
+    it."""
+    from epicycle.model import features
+    from epicycle.sources import closure
+    names = sorted({(f[0] if isinstance(f, (list, tuple)) else f["kind"])
+                    for f in options.get("faults", [])})
+    roots = [_ROOT / n for n in CORE_SOURCES] + features.kind_files(names)
+    stamp = tuple((str(p), p.stat().st_mtime_ns) for p in roots)
+    if stamp not in _SOURCES:
+        _SOURCES.clear()
+        files = list(closure(roots))
+        files += [k for k in source_files() if k.startswith("codegen/")]
+        _SOURCES[stamp] = sorted(set(files))
+    return _SOURCES[stamp]
+
+
 def variant_hash(options: dict, hashes: dict | None = None, cse: bool = True) -> str:
+    """The source key of a variant: its options and the digests of
+    :func:`variant_sources` (``hashes``: :func:`file_hashes`, for a file outside the
+    repository its own digest)."""
     hashes = file_hashes() if hashes is None else hashes
     import numpy  # the wrapper is compiled against numpy's C API
 
     from .compile import isa  # kernels are compiled for this machine's ISA level
-    blob = json.dumps({"files": hashes, "options": options, "generator": GENERATOR_VERSION,
+    files = {n: hashes[n] if n in hashes else source_digest(Path(n) if Path(n).is_absolute()
+                                                             else _ROOT / n)
+             for n in variant_sources(options)}
+    blob = json.dumps({"files": files, "options": options, "generator": GENERATOR_VERSION,
                        "cse": cse, "numpy": numpy.__version__, "isa": isa()}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()
 
@@ -145,7 +181,7 @@ def read_meta(folder) -> dict:
 def check_fresh(module_name: str, module_file: str, compiled_hash: str) -> None:
     """Raise :class:`StaleModuleError` if a generated module does not match the sources.
 
-    Called whenever a kernel is loaded (:func:`epicycle.codegen.build._load`): the code
+    Called whenever a kernel is loaded (:func:`epicycle.codegen.variants._load`): the code
     hash compiled into it must be its meta.json's, and the key of the current sources (for its options) must
     be attached to it (:func:`attach`).
     """
@@ -163,7 +199,8 @@ def check_fresh(module_name: str, module_file: str, compiled_hash: str) -> None:
     key = variant_hash(meta.get("options", {}), current, cse=meta.get("cse", True))
     if attached_module(key, folder.parent) != module_name:
         recorded = meta.get("file_hashes", {})
-        changed = sorted(k for k in set(current) | set(recorded)
+        used = set(variant_sources(meta.get("options", {})))
+        changed = sorted(k for k in (set(current) | set(recorded)) & used
                          if current.get(k) != recorded.get(k))
         raise StaleModuleError(
             f"generated module {module_name} is stale: {', '.join(changed) or 'its key'} "

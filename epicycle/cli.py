@@ -133,6 +133,8 @@ def make_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("build", help="build generated code (python codegen/build.py)")
     p.add_argument("rest", nargs=argparse.REMAINDER)
     p.set_defaults(func=cmd_build)
+    _register_diagnose(sub)
+    _register_couple(sub)
     for register in _extensions():
         register(sub)
     return ap
@@ -142,7 +144,6 @@ def _extensions():
     """Subcommands contributed by later pipeline stages (simulation, dsp, study)."""
     out = []
     for modname in ("epicycle.simulation.cli", "epicycle.simulation.mesh_stiffness",
-                    "epicycle.diagnose", "epicycle.couple",
                     "epicycle.study.cli", "epicycle.study.sweep"):
         try:
             mod = __import__(modname, fromlist=["register"])
@@ -152,6 +153,147 @@ def _extensions():
             raise
         out.append(mod.register)
     return out
+
+
+# ---- diagnose and couple (the libraries: epicycle.diagnose, epicycle.couple) ----
+
+def _pair(text: str, flag: str) -> tuple[str, str]:
+    name, sep, value = text.partition("=")
+    if not sep or not name or not value:
+        raise ValueError(f"{flag} {text!r} must look like NAME=VALUE")
+    if not name.isidentifier():
+        raise ValueError(f"{flag} {text!r}: NAME {name!r} must be an identifier "
+                         "(letters, digits, _)")
+    return name, value
+
+
+def cmd_diagnose(args) -> int:
+    band = {"default": "default", "none": None}.get(args.band, args.band)
+    from epicycle.diagnose import diagnose
+    out = diagnose(args.file, channel=args.channel, fs=args.fs, rpm=args.rpm,
+                   bearing=args.bearing, geometry=args.geometry, band=band, med=args.med,
+                   tolerance=args.tolerance, threshold_db=args.threshold_db,
+                   line_db=args.line_db, figures=args.figures, gearbox=args.gearbox,
+                   teeth=args.teeth, planets=args.planets, input_rpm=args.input_rpm,
+                   carrier_rpm=args.carrier_rpm, frame=args.frame, reference=args.reference)
+    if args.json:
+        print(json.dumps(out, indent=1))
+        return 0
+    what = f"{out['rpm']:g} rpm" if "rpm" in out else f"carrier {out['carrier_rpm']:g} rpm"
+    print(f"{out['file']} [{out['channel']}], fs = {out['fs']:g} Hz, {what}, {out['machine']} "
+          f"({out['frame']}), MED {'on' if out['med'] else 'off'}, band isolation: {out['band']}")
+    print(f"{'family':20s} {'score (dB)':>10s} {'line (Hz)':>10s} {'expected':>9s}  present")
+    for r in out["ranking"]:
+        print(f"{r['family']:20s} {r['score']:10.1f} {r['frequency_hz']:10.2f} "
+              f"{r['expected_hz']:9.2f}  {'yes' if r['present'] else 'no'}: {r['reason']}")
+    print(f"present: {', '.join(out['present']) or 'none'}")
+    for f in out.get("figures", []):
+        print(f"figure: {f}")
+    return 0
+
+
+def _finite(text):
+    v = float(text)
+    if v != v or v in (float("inf"), float("-inf")):
+        raise ValueError
+    return v
+
+
+def _register_diagnose(sub):
+    from epicycle.diagnose import BEARINGS, DETECTION_DB, LINE_DB, REFERENCE_LINE_DB
+    p = sub.add_parser("diagnose", help="envelope diagnosis of a measured bearing or planetary "
+                       "gearbox signal")
+    p.add_argument("file")
+    p.add_argument("--channel", help="signal to read (epicycle results: e.g. carrier_speed, "
+                   "sensor_top)")
+    p.add_argument("--fs", type=_finite, help="sampling rate, Hz (if the file does not say)")
+    p.add_argument("--rpm", type=_finite, help="fixed-axis: shaft speed, rpm (if the file does "
+                   "not say)")
+    p.add_argument("--bearing", help=f"catalogue bearing: {sorted(BEARINGS)} (or --geometry)")
+    p.add_argument("--geometry", nargs=3, metavar=("D_BALL", "D_PITCH", "N_BALLS"),
+                   help="bearing geometry instead of --bearing (same length unit)")
+    p.add_argument("--gearbox", metavar="SCENARIO.toml", help="planetary: the gearbox (geometry, "
+                   "bearing, planets; the speed if nothing else gives it)")
+    p.add_argument("--teeth", nargs=3, type=int, metavar=("ZS", "ZP", "ZR"),
+                   help="planetary without a scenario: tooth numbers (with --bearing, --planets)")
+    p.add_argument("--planets", type=int, help="planetary: number of planets")
+    p.add_argument("--input-rpm", type=_finite, help="planetary: sun (input) speed, rpm")
+    p.add_argument("--carrier-rpm", type=_finite, help="planetary: carrier speed, rpm")
+    p.add_argument("--frame", choices=["carrier", "fixed"],
+                   help="planetary: frame of the signal (carrier IAS, the default, or a housing "
+                   "sensor)")
+    p.add_argument("--reference", metavar="HEALTHY_FILE",
+                   help="a healthy record: the linear prediction is fitted on it")
+    p.add_argument("--band", choices=["default", "emd", "kurtogram", "none"], default="default",
+                   help="band isolation (default: emd for a fixed-axis bearing, none for a "
+                   "planetary gearbox)")
+    p.add_argument("--med", action=argparse.BooleanOptionalAction, default=None,
+                   help="minimum entropy deconvolution (default: on for a fixed-axis bearing, "
+                   "off for a planetary gearbox)")
+    p.add_argument("--tolerance", type=_finite, default=0.02, help="relative slip tolerance")
+    p.add_argument("--threshold-db", type=_finite, default=DETECTION_DB,
+                   help="score threshold of 'detected', dB")
+    p.add_argument("--line-db", type=_finite, default=None,
+                   help=f"a line stands this far above its local median, dB (for 'present'; "
+                   f"default {LINE_DB:g}, {REFERENCE_LINE_DB:g} with --reference)")
+    p.add_argument("--figures", help="folder for the figures")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_diagnose)
+
+
+def cmd_couple(args) -> int:
+    singles, kinds = {}, {}
+    for s in args.single:
+        n, p = _pair(s, "--single")
+        if n in singles:
+            raise ValueError(f"--single {n}=... is given twice")
+        singles[n] = p
+    for s in args.kind:
+        n, k = _pair(s, "--kind")
+        kinds[n] = k
+    from epicycle.couple import couple_files
+    out = couple_files(args.combined, singles, reference=args.reference, channel=args.channel,
+                       fs=args.fs, kinds=kinds, gearbox=args.gearbox, teeth=args.teeth,
+                       bearing=args.bearing, planets=args.planets, carrier_rpm=args.carrier_rpm,
+                       input_rpm=args.input_rpm, line_tol=args.line_tol)
+    if args.json:
+        print(json.dumps(out, indent=1))
+        return 0
+    print(f"{out['combined']} [{out['channel']}] against {', '.join(singles)} "
+          f"(healthy: {out['reference']}), fs = {out['fs']:g} Hz")
+    for name, m in out["measures"].items():
+        order = " > ".join(f"{f} {m['scores'][f]:.3f} [{m['interval'][f][0]:.3f}, "
+                           f"{m['interval'][f][1]:.3f}]" for f in m["order"])
+        print(f"{name:10s} {order}; p = {m['p_value']:.3g} "
+              f"({'significant' if m['significant'] else 'not significant'})"
+              + (f"; {m['note']}" if m["note"] else ""))
+    v = out["verdict"]
+    print(f"verdict ({v['measure']}): {v['verdict']} ({v['reason']})")
+    return 0
+
+
+def _register_couple(sub):
+    p = sub.add_parser("couple", help="coupling measures of a combined-fault record against its "
+                       "single-fault records")
+    p.add_argument("combined", help="the combined-fault record")
+    p.add_argument("--single", action="append", default=[], metavar="NAME=FILE",
+                   help="a single-fault record (repeatable)")
+    p.add_argument("--reference", metavar="HEALTHY", help="the healthy record (required)")
+    p.add_argument("--kind", action="append", default=[], metavar="NAME=KIND[,KEY=VALUE...]",
+                   help="the fault kind of a single record that does not state it")
+    p.add_argument("--channel", help="signal to read (epicycle results: e.g. carrier_speed)")
+    p.add_argument("--fs", type=_finite, help="sampling rate, Hz (if the files do not say)")
+    p.add_argument("--gearbox", metavar="SCENARIO.toml", help="the gearbox's kinematics")
+    p.add_argument("--teeth", nargs=3, type=int, metavar=("ZS", "ZP", "ZR"))
+    p.add_argument("--bearing", help="catalogue bearing of the planets (with --teeth)")
+    p.add_argument("--planets", type=int)
+    p.add_argument("--carrier-rpm", type=_finite)
+    p.add_argument("--input-rpm", type=_finite)
+    p.add_argument("--line-tol", type=_finite, metavar="BINS",
+                   help="a fault-only line is at a position within this many bins (default "
+                   "0.25; widen it when the speed is known less well)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_couple)
 
 
 def one_line(exc: BaseException) -> str:

@@ -18,22 +18,10 @@ with no required key needs no ``--kind``).
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 
 MEASURE = "retention"
 """The measure the command's verdict is read from (the one that passes its controls)."""
-
-
-def _pair(text: str, flag: str) -> tuple[str, str]:
-    name, sep, value = text.partition("=")
-    if not sep or not name or not value:
-        raise ValueError(f"{flag} {text!r} must look like NAME=VALUE")
-    if not name.isidentifier():
-        raise ValueError(f"{flag} {text!r}: NAME {name!r} must be an identifier "
-                         "(letters, digits, _)")
-    return name, value
 
 
 def kind_table(spec: str, flag: str = "--kind") -> dict:
@@ -177,58 +165,3 @@ def couple_files(combined, singles: dict, *, reference, channel=None, fs=None, k
                           f"p = {m.p_value:.3g} (order {m.p_order:.3g}, evidence "
                           f"{m.p_evidence:.3g})")}
     return out
-
-
-def cmd_couple(args) -> int:
-    singles, kinds = {}, {}
-    for s in args.single:
-        n, p = _pair(s, "--single")
-        if n in singles:
-            raise ValueError(f"--single {n}=... is given twice")
-        singles[n] = p
-    for s in args.kind:
-        n, k = _pair(s, "--kind")
-        kinds[n] = k
-    out = couple_files(args.combined, singles, reference=args.reference, channel=args.channel,
-                       fs=args.fs, kinds=kinds, gearbox=args.gearbox, teeth=args.teeth,
-                       bearing=args.bearing, planets=args.planets, carrier_rpm=args.carrier_rpm,
-                       input_rpm=args.input_rpm, line_tol=args.line_tol)
-    if args.json:
-        print(json.dumps(out, indent=1))
-        return 0
-    print(f"{out['combined']} [{out['channel']}] against {', '.join(singles)} "
-          f"(healthy: {out['reference']}), fs = {out['fs']:g} Hz")
-    for name, m in out["measures"].items():
-        order = " > ".join(f"{f} {m['scores'][f]:.3f} [{m['interval'][f][0]:.3f}, "
-                           f"{m['interval'][f][1]:.3f}]" for f in m["order"])
-        print(f"{name:10s} {order}; p = {m['p_value']:.3g} "
-              f"({'significant' if m['significant'] else 'not significant'})"
-              + (f"; {m['note']}" if m["note"] else ""))
-    v = out["verdict"]
-    print(f"verdict ({v['measure']}): {v['verdict']} ({v['reason']})")
-    return 0
-
-
-def register(sub):
-    from epicycle.diagnose import _finite
-    p = sub.add_parser("couple", help="coupling measures of a combined-fault record against its "
-                       "single-fault records")
-    p.add_argument("combined", help="the combined-fault record")
-    p.add_argument("--single", action="append", default=[], metavar="NAME=FILE",
-                   help="a single-fault record (repeatable)")
-    p.add_argument("--reference", metavar="HEALTHY", help="the healthy record (required)")
-    p.add_argument("--kind", action="append", default=[], metavar="NAME=KIND[,KEY=VALUE...]",
-                   help="the fault kind of a single record that does not state it")
-    p.add_argument("--channel", help="signal to read (epicycle results: e.g. carrier_speed)")
-    p.add_argument("--fs", type=_finite, help="sampling rate, Hz (if the files do not say)")
-    p.add_argument("--gearbox", metavar="SCENARIO.toml", help="the gearbox's kinematics")
-    p.add_argument("--teeth", nargs=3, type=int, metavar=("ZS", "ZP", "ZR"))
-    p.add_argument("--bearing", help="catalogue bearing of the planets (with --teeth)")
-    p.add_argument("--planets", type=int)
-    p.add_argument("--carrier-rpm", type=_finite)
-    p.add_argument("--input-rpm", type=_finite)
-    p.add_argument("--line-tol", type=_finite, metavar="BINS",
-                   help="a fault-only line is at a position within this many bins (default "
-                   "0.25; widen it when the speed is known less well)")
-    p.add_argument("--json", action="store_true")
-    p.set_defaults(func=cmd_couple)

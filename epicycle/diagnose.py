@@ -24,8 +24,6 @@ prediction on a healthy record of the same machine (the benchmark method).
 
 from __future__ import annotations
 
-import argparse
-import json
 from pathlib import Path
 from typing import NamedTuple
 
@@ -563,75 +561,3 @@ def _ranking(ranking, specs, families, line) -> list:
     # best first: the present families, then by score
     out.sort(key=lambda r: (r["present"], r["score"]), reverse=True)
     return out
-
-
-def cmd_diagnose(args) -> int:
-    band = {"default": "default", "none": None}.get(args.band, args.band)
-    out = diagnose(args.file, channel=args.channel, fs=args.fs, rpm=args.rpm,
-                   bearing=args.bearing, geometry=args.geometry, band=band, med=args.med,
-                   tolerance=args.tolerance, threshold_db=args.threshold_db,
-                   line_db=args.line_db, figures=args.figures, gearbox=args.gearbox,
-                   teeth=args.teeth, planets=args.planets, input_rpm=args.input_rpm,
-                   carrier_rpm=args.carrier_rpm, frame=args.frame, reference=args.reference)
-    if args.json:
-        print(json.dumps(out, indent=1))
-        return 0
-    what = f"{out['rpm']:g} rpm" if "rpm" in out else f"carrier {out['carrier_rpm']:g} rpm"
-    print(f"{out['file']} [{out['channel']}], fs = {out['fs']:g} Hz, {what}, {out['machine']} "
-          f"({out['frame']}), MED {'on' if out['med'] else 'off'}, band isolation: {out['band']}")
-    print(f"{'family':20s} {'score (dB)':>10s} {'line (Hz)':>10s} {'expected':>9s}  present")
-    for r in out["ranking"]:
-        print(f"{r['family']:20s} {r['score']:10.1f} {r['frequency_hz']:10.2f} "
-              f"{r['expected_hz']:9.2f}  {'yes' if r['present'] else 'no'}: {r['reason']}")
-    print(f"present: {', '.join(out['present']) or 'none'}")
-    for f in out.get("figures", []):
-        print(f"figure: {f}")
-    return 0
-
-
-def _finite(text):
-    v = float(text)
-    if v != v or v in (float("inf"), float("-inf")):
-        raise ValueError
-    return v
-
-
-def register(sub):
-    p = sub.add_parser("diagnose", help="envelope diagnosis of a measured bearing or planetary "
-                       "gearbox signal")
-    p.add_argument("file")
-    p.add_argument("--channel", help="signal to read (epicycle results: e.g. carrier_speed, "
-                   "sensor_top)")
-    p.add_argument("--fs", type=_finite, help="sampling rate, Hz (if the file does not say)")
-    p.add_argument("--rpm", type=_finite, help="fixed-axis: shaft speed, rpm (if the file does "
-                   "not say)")
-    p.add_argument("--bearing", help=f"catalogue bearing: {sorted(BEARINGS)} (or --geometry)")
-    p.add_argument("--geometry", nargs=3, metavar=("D_BALL", "D_PITCH", "N_BALLS"),
-                   help="bearing geometry instead of --bearing (same length unit)")
-    p.add_argument("--gearbox", metavar="SCENARIO.toml", help="planetary: the gearbox (geometry, "
-                   "bearing, planets; the speed if nothing else gives it)")
-    p.add_argument("--teeth", nargs=3, type=int, metavar=("ZS", "ZP", "ZR"),
-                   help="planetary without a scenario: tooth numbers (with --bearing, --planets)")
-    p.add_argument("--planets", type=int, help="planetary: number of planets")
-    p.add_argument("--input-rpm", type=_finite, help="planetary: sun (input) speed, rpm")
-    p.add_argument("--carrier-rpm", type=_finite, help="planetary: carrier speed, rpm")
-    p.add_argument("--frame", choices=["carrier", "fixed"],
-                   help="planetary: frame of the signal (carrier IAS, the default, or a housing "
-                   "sensor)")
-    p.add_argument("--reference", metavar="HEALTHY_FILE",
-                   help="a healthy record: the linear prediction is fitted on it")
-    p.add_argument("--band", choices=["default", "emd", "kurtogram", "none"], default="default",
-                   help="band isolation (default: emd for a fixed-axis bearing, none for a "
-                   "planetary gearbox)")
-    p.add_argument("--med", action=argparse.BooleanOptionalAction, default=None,
-                   help="minimum entropy deconvolution (default: on for a fixed-axis bearing, "
-                   "off for a planetary gearbox)")
-    p.add_argument("--tolerance", type=_finite, default=0.02, help="relative slip tolerance")
-    p.add_argument("--threshold-db", type=_finite, default=DETECTION_DB,
-                   help="score threshold of 'detected', dB")
-    p.add_argument("--line-db", type=_finite, default=None,
-                   help=f"a line stands this far above its local median, dB (for 'present'; "
-                   f"default {LINE_DB:g}, {REFERENCE_LINE_DB:g} with --reference)")
-    p.add_argument("--figures", help="folder for the figures")
-    p.add_argument("--json", action="store_true")
-    p.set_defaults(func=cmd_diagnose)

@@ -49,3 +49,81 @@ def _digest(path: Path) -> str:
                     setattr(node, field, kept or [ast.Pass()])
         data = ast.dump(tree, include_attributes=False).encode()
     return hashlib.sha256(data).hexdigest()
+
+
+PACKAGE_DIRS = {"epicycle.model": "model", "epicycle.codegen": "codegen",
+                "epicycle.simulation": "simulation", "epicycle.dsp": "dsp",
+                "epicycle.study": "study", "epicycle.generated": "generated",
+                "epicycle": "epicycle"}
+"""Where each package of the project lives (``pyproject.toml`` ``package-dir``)."""
+
+
+def module_path(name: str) -> Path | None:
+    """The source file of a project module (``epicycle.model.faults`` ->
+    ``model/faults.py``), or None for a module outside the project."""
+    for pkg in sorted(PACKAGE_DIRS, key=len, reverse=True):
+        if name == pkg or name.startswith(pkg + "."):
+            rest = name[len(pkg):].lstrip(".").split(".") if name != pkg else []
+            base = ROOT / PACKAGE_DIRS[pkg]
+            for cand in (base.joinpath(*rest).with_suffix(".py") if rest else None,
+                         base.joinpath(*rest, "__init__.py")):
+                if cand is not None and cand.is_file():
+                    return cand
+            return None
+    return None
+
+
+def _package_of(path: Path) -> str | None:
+    path = Path(path).resolve()
+    for pkg, folder in PACKAGE_DIRS.items():
+        if path.parent == (ROOT / folder).resolve():
+            return pkg
+    return None
+
+
+def imported_files(path) -> set:
+    """The project's source files a Python file imports (at module level or inside a
+    function; relative imports resolved; a name imported from a package counts as its
+    submodule when there is one).  Read from the syntax tree: nothing is imported."""
+    path = Path(path)
+    pkg = _package_of(path)
+    out = set()
+    for node in ast.walk(ast.parse(path.read_bytes())):
+        names = []
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                if pkg is None:
+                    continue
+                parts = pkg.split(".")
+                base = parts[:len(parts) - node.level + 1]
+                mod = ".".join(base + ([node.module] if node.module else []))
+            else:
+                mod = node.module
+            names = [mod] + [f"{mod}.{a.name}" for a in node.names]
+        for n in names:
+            p = module_path(n)
+            if p is not None and p.resolve() != path.resolve():
+                out.add(p)
+    return out
+
+
+def closure(paths) -> dict:
+    """Every project source file reachable from ``paths`` by imports (them included):
+    ``{name: Path}``, the name relative to the repository (``model/faults.py``) or, for a
+    file outside it, its absolute path."""
+    todo = [Path(p).resolve() for p in paths]
+    seen: dict = {}
+    while todo:
+        p = todo.pop()
+        try:
+            name = p.relative_to(ROOT.resolve()).as_posix()
+        except ValueError:
+            name = str(p)
+        if name in seen:
+            continue
+        seen[name] = p
+        if p.suffix == ".py":
+            todo.extend(q.resolve() for q in imported_files(p))
+    return dict(sorted(seen.items()))

@@ -227,7 +227,7 @@ def _faults_page(stamp, system, title="Contact law and fault terms") -> str:
             eq.append(sep + lhs + latex(_plain(system, e)))
         eq.append(r"\end{aligned}")
         lines += [f"- `{m.name}` ({m.kind}-planet mesh of {m.planet.doc}; "
-                  + ", ".join(f"{f.kind} `{f.prefix}`" for f in m.faults) + "):", "", "$$",
+                  + ", ".join(f"{f.kind} `{f.name}`" for f in m.faults) + "):", "", "$$",
                   *eq, "$$", ""]
     if not terms and not meshes:
         lines += ["This variant has no fault terms.", ""]

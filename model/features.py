@@ -374,12 +374,30 @@ def get(name) -> FeatureKind:
     return ks[name]
 
 
-def all_sites(planets=(1,)) -> tuple:
-    """Every kind's sites on ``planets``: the ``all-faults`` variant."""
+def all_sites(planets=(1,), names=None) -> tuple:
+    """Every kind's sites on ``planets`` (or those of the kinds ``names``): the
+    ``all-faults`` variant."""
+    ks = kinds()
+    chosen = ks.values() if names is None else [get(n) for n in names]
     out = []
-    for k in kinds().values():
+    for k in chosen:
         out += k.all_sites(sorted(planets))
     return tuple(sorted(set(out)))
+
+
+def kind_files(names) -> list:
+    """The source files of the modules that define the kinds ``names`` (a kind's terms
+    are in its module and what it imports; the code generator keys a variant on them,
+    :func:`epicycle.codegen.cache.variant_sources`)."""
+    import sys
+    from pathlib import Path
+    out = []
+    for n in sorted(set(names)):
+        mod = sys.modules.get(type(get(n)).__module__)
+        f = getattr(mod, "__file__", None)
+        if f and Path(f) not in out:
+            out.append(Path(f))
+    return out
 
 
 def parse_site(text: str) -> FaultSite:

@@ -34,7 +34,7 @@ def prepare(sc: scn.Scenario, variant: str | None = None, build: bool = True):
     Every numeric value is checked by the model's components (spall depth, waviness
     order, masses ...) before the compiled model is built or loaded.
     """
-    from epicycle.codegen.build import get_variant
+    from epicycle.codegen.variants import get_variant
 
     opts = scn.options(sc, variant)
     values, tables = scn.to_model(sc, opts)

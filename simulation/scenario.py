@@ -53,7 +53,7 @@ _NUM = (int, float)
 SCHEMA = {
     "scenario": {"name": str, "description": str},
     "model": {"planets": int, "balls": int, "omega": str, "harmonics": int, "table_size": int,
-              "variant": str, "housing": bool},
+              "variant": str, "kinds": list, "housing": bool},
     "gearbox": {"z_sun": int, "z_planet": int, "z_ring": int, "module": _NUM,
                 "pressure_angle": _NUM, "face_width": _NUM, "density": _NUM,
                 "mesh_damping_ratio": _NUM, "support_stiffness": _NUM,
@@ -374,6 +374,22 @@ def validate(data: dict, source: str = "<dict>") -> None:
         err("model.omega", m_["omega"], f"must be one of {OMEGA_MODES}")
     if m_.get("variant", "minimal") not in VARIANTS:
         err("model.variant", m_["variant"], f"must be one of {VARIANTS}")
+    if "kinds" in m_:
+        ks = m_["kinds"]
+        names = features.kind_names()
+        if m_.get("variant", "minimal") != "all-faults":
+            err("model.kinds", ks, "goes with model.variant = \"all-faults\" (the kinds it "
+                "compiles in)")
+        if not ks or not all(isinstance(k, str) for k in ks) or len(set(ks)) != len(ks):
+            err("model.kinds", ks, "must be a non-empty list of distinct kind names")
+        for k in ks:
+            if k not in names:
+                err("model.kinds", k, f"is not a fault kind{_nearest(k, names)} (kinds: "
+                    f"{list(names)})")
+        for i, f in enumerate(data.get("faults", [])):
+            if isinstance(f, dict) and f.get("kind") in names and f["kind"] not in ks:
+                err(f"faults[{i}].kind", f["kind"], f"must be among model.kinds {ks} (the "
+                    "variant would not carry it)")
     for sec, keys in DAMPING_RATIOS.items():
         for k in keys:
             if k in data[sec] and not 0 <= data[sec][k] < 1:
@@ -628,8 +644,9 @@ def geometry(b: dict) -> BallBearingGeometry:
 
 
 def options(sc: Scenario, variant: str | None = None) -> ModelOptions:
-    """Model options; ``variant = "all-faults"`` puts every fault kind on planet 1 (one
-    build serves every single-planet fault scenario; absent faults get zero amplitude)."""
+    """Model options; ``variant = "all-faults"`` puts every fault kind (or the kinds of
+    ``[model] kinds``) on planet 1 (one build serves every single-planet fault scenario;
+    absent faults get zero amplitude)."""
     d = sc.data
     m = d["model"]
     geo = geometry(d["bearing"])
@@ -637,7 +654,7 @@ def options(sc: Scenario, variant: str | None = None) -> ModelOptions:
     sites = [features.get(f["kind"]).site(f) for f in d.get("faults", [])]
     if variant == "all-faults":
         planets_with = {s.planet for s in sites if features.get(s.kind).on_planet(s)} or {1}
-        faults = features.all_sites(planets_with)
+        faults = features.all_sites(planets_with, m.get("kinds"))
     elif variant == "minimal":
         faults = tuple(sites)
     else:

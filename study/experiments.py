@@ -51,7 +51,7 @@ from epicycle.dsp.peaks import harmonic_share
 
 from . import analysis as an
 from .runner import run_study
-from .scenarios import LOOP_OPERATING, build_loop, build_scenarios, describe
+from .scenarios import LOOP_OPERATING, build_loop, build_scenarios, describe, study_model
 
 
 def _at(f, a, hz):
@@ -348,7 +348,7 @@ def cracks(out: Path, workers: int = 2, record: dict | None = None,
         for d, faults in cases:
             data = {"base": "default",
                     "scenario": {"name": d["id"].replace("-", "_").replace(".", "")},
-                    "model": {"variant": "all-faults", "housing": False},
+                    "model": study_model(),
                     "mesh": {"stiffness": d["mode"]}, "operating": dict(LOOP_OPERATING),
                     "simulation": {"run_in": 0.3, **rec, "noise_snr_db": snr,
                                    "seed": (11 + zlib.crc32(d["id"].encode())) % 2 ** 32},

@@ -217,8 +217,8 @@ class ShipVariants(WorkerPlugin):
 def prebuild(scenarios) -> list[str]:
     """Build (or load) every variant the scenarios need, once, in this process; the
     folders to ship: the shared runtime's and each variant's."""
-    from epicycle.codegen.build import get_variant
     from epicycle.codegen.compile import runtime_name
+    from epicycle.codegen.variants import get_variant
     seen, names = set(), [runtime_name()]
     for _, sc in scenarios:
         opts = scn.options(sc)

@@ -201,6 +201,28 @@ def build_scenarios(full: bool = False, *, duration: float | None = None,
     return _build(describe(full), duration, run_in, mesh)
 
 
+CRACK_KIND = "tooth_crack"
+"""The gear fault kind the study's experiments add to its bearing faults (the cracks
+experiment, the diagnosis of gear faults)."""
+
+
+def study_kinds() -> tuple:
+    """The kinds the study's variant compiles in: those of its cases and its diagnosis
+    loop, and the tooth crack.  A kind added to the registry does not join it (nor
+    rebuild it) until a study case uses it."""
+    used = {f["kind"] for d in describe(full=True) + describe_loop() for f in d["faults"]}
+    return tuple(sorted(used | {CRACK_KIND}))
+
+
+def study_model() -> dict:
+    """The ``[model]`` table of every study scenario: the paper's model, one variant for
+    all of them (the study's kinds on planet 1, absent faults switched off) and no
+    housing body (the paper's gearbox stands on rigid ground; with the housing the same
+    IAS lines appear, but some amplitudes change by up to 2x, so the study would no
+    longer be the paper's system)."""
+    return {"variant": "all-faults", "kinds": list(study_kinds()), "housing": False}
+
+
 def _build(descs, duration, run_in, mesh=None):
     out = []
     for d in descs:
@@ -211,11 +233,7 @@ def _build(descs, duration, run_in, mesh=None):
             sim["run_in"] = run_in
         data = {"base": "default", "scenario": {"name": d["id"].replace("-", "_"),
                                                 "description": d["group"]},
-                # the paper's model: every fault kind compiled in (one variant for all),
-                # and no housing body (the paper's gearbox stands on rigid ground; with
-                # the housing the same IAS lines appear, but some amplitudes change by up
-                # to 2x, so the study would no longer be the paper's system)
-                "model": {"variant": "all-faults", "housing": False}, "faults": d["faults"],
+                "model": study_model(), "faults": d["faults"],
                 "simulation": sim}
         if "operating" in d:
             data["operating"] = dict(d["operating"])
@@ -284,7 +302,7 @@ def build_loop(ids=None, *, operating: dict | None = None, record: dict | None =
     for d in descs:
         data = {"base": "default", "scenario": {"name": d["id"].replace("-", "_"),
                                                 "description": f"diagnosis loop: {d['group']}"},
-                "model": {"variant": "all-faults", "housing": False},
+                "model": study_model(),
                 "operating": dict(operating or LOOP_OPERATING),
                 "simulation": {"run_in": 0.3, **rec,
                                "seed": (seed + zlib.crc32(d["id"].encode())) % 2 ** 32},

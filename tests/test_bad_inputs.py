@@ -49,6 +49,8 @@ SCENARIO_VALUES = [
     ("model", "table_size", "256.0", "model.table_size"),
     ("model", "omega", '"fast"', "model.omega"),
     ("model", "variant", '"all"', "model.variant"),
+    ("model", "kinds", '["outer_spall"]', "goes with model.variant"),
+    ("model", "kinds", '"outer_spall"', "model.kinds"),
     ("model", "housing", '"false"', "model.housing"),
     ("model", "housing", "1", "model.housing"),
     ("model", "plantes", "3", "did you mean 'planets'"),

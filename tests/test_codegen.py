@@ -16,10 +16,10 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from epicycle.codegen.build import get_variant, variant_name
 from epicycle.codegen.compile import CompileError, compile_variant
 from epicycle.codegen.generate import generate, write
 from epicycle.codegen.printer import SlotPrinter, UnknownSymbolError
+from epicycle.codegen.variants import get_variant, variant_name
 from epicycle.model import ModelOptions, System, build, features
 from epicycle.model.bodies import Body
 from epicycle.model.connections import TranslationalSupport
@@ -595,7 +595,7 @@ def test_stale_module_names_the_changed_file(tmp_path):
         "def fake():\n"
         "    h = real(); h['model/bearing.py'] = 'changed'; return h\n"
         "c.file_hashes = fake\n"
-        "from epicycle.codegen.build import _load\n"
+        "from epicycle.codegen.variants import _load\n"
         f"_load(__import__('pathlib').Path({str(m.folder)!r}), {module!r})\n")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert proc.returncode != 0
@@ -603,23 +603,37 @@ def test_stale_module_names_the_changed_file(tmp_path):
     assert "python codegen/build.py" in proc.stderr
 
 
-def test_a_new_file_under_model_changes_the_key(tmp_path, monkeypatch):
-    """The source key globs model/ and codegen/: a module nobody lists still counts."""
+def test_a_new_module_counts_where_it_is_imported(tmp_path, monkeypatch):
+    """The source key follows the imports (from the syntax trees): a new module that a
+    core module imports joins every variant's sources, one nobody imports joins none,
+    and a kind's module joins only the variants that carry the kind."""
     import shutil
 
+    from epicycle import sources
     from epicycle.codegen import cache
+    copy = tmp_path / "repo"
+    for d in ("model", "epicycle"):
+        shutil.copytree(ROOT / d, copy / d, ignore=shutil.ignore_patterns("__pycache__"))
+    monkeypatch.setattr(sources, "ROOT", copy)
+    roots = [copy / n for n in cache.CORE_SOURCES]
+    before = sources.closure(roots)
+    assert "model/faults.py" in before and "model/gear_faults.py" not in before
+    (copy / "model" / "orphan.py").write_text("X = 1\n")
+    assert sources.closure(roots) == before
+    (copy / "model" / "new_component.py").write_text("from .symbols import t\n")
+    plan = copy / "model" / "planetary.py"
+    plan.write_text(plan.read_text() + "\n\ndef _uses():\n    from . import new_component\n")
+    assert set(sources.closure(roots)) == set(before) | {"model/new_component.py"}
+    monkeypatch.undo()
+    healthy = cache.variant_sources(ModelOptions().as_dict())
+    crack = cache.variant_sources(ModelOptions(faults=(("tooth_crack", 0, "sun"),)).as_dict())
+    assert "model/gear_faults.py" in crack and "model/gear_faults.py" not in healthy
+    assert "model/document.py" not in crack and set(healthy) < set(crack)
     opts = ModelOptions()
-    before = variant_name(opts)[1]
-    copy = tmp_path / "model"
-    shutil.copytree(ROOT / "model", copy, ignore=shutil.ignore_patterns("__pycache__"))
-    monkeypatch.setattr(cache, "MODEL_DIR", copy)
-    assert variant_name(opts, True, cache.file_hashes())[1] == before
-    (copy / "new_component.py").write_text("# a component in a module of its own\n")
-    assert "model/new_component.py" in cache.file_hashes()
-    assert variant_name(opts, True, cache.file_hashes())[1] != before
-    h2 = cache.file_hashes()
-    h2["model/faults.py"] = "x"   # an edit of a listed file too
-    assert variant_name(opts, True, h2)[1] != before
+    h = cache.file_hashes()
+    key = variant_name(opts, True, h)[1]
+    assert variant_name(opts, True, {**h, "model/gear_faults.py": "x"})[1] == key
+    assert variant_name(opts, True, {**h, "model/faults.py": "x"})[1] != key
 
 
 def test_prose_edits_keep_the_key_and_code_edits_change_it(tmp_path):
@@ -647,13 +661,14 @@ def test_prose_edits_keep_the_key_and_code_edits_change_it(tmp_path):
 
 @pytest.mark.slow
 def test_an_edit_the_variant_does_not_use_is_not_recompiled(tmp_path, monkeypatch):
-    """After an edit of model/gear_faults.py a variant without gear faults is derived
-    again (its key changed) but not recompiled: its code hash is unchanged, so the
-    built module is attached to the new key; a fresh process imports it as fresh; a
-    variant whose code the edit changes gets a new module."""
-    from epicycle.codegen import build as build_mod
+    """An edit of a module the variant does not reach (model/gear_faults.py, for a
+    variant without gear faults) leaves its key: nothing is derived.  An edit of one it
+    reaches whose derived code is the same (model/features.py) derives it again but does
+    not recompile: the built module is attached to the new key and a fresh process
+    imports it as fresh; a variant whose code the edit changes gets a new module."""
     from epicycle.codegen import cache
     from epicycle.codegen import compile as comp
+    from epicycle.codegen import variants as build_mod
     monkeypatch.setenv("EPICYCLE_GENERATED_DIR", str(tmp_path / "gen"))
     opts = ModelOptions(planets=1, support="linear", omega="nominal", mesh="constant",
                         motor=False, load=False)
@@ -661,16 +676,21 @@ def test_an_edit_the_variant_does_not_use_is_not_recompiled(tmp_path, monkeypatc
     assert any(k.startswith("gcc compile") for k in first.timings)
     real = cache.file_hashes
 
-    def edited():
-        h = real()
-        h["model/gear_faults.py"] = "edited"
-        return h
-    monkeypatch.setattr(cache, "file_hashes", edited)
-    monkeypatch.setattr(build_mod, "file_hashes", edited)
+    def edited(name):
+        def fake():
+            h = real()
+            h[name] = "edited"
+            return h
+        return fake
 
     def no_compile(*a, **k):
         raise AssertionError("recompiled a variant whose derived code did not change")
     monkeypatch.setattr(comp, "compile_variant", no_compile)
+    for mod in (cache, build_mod):
+        monkeypatch.setattr(mod, "file_hashes", edited("model/gear_faults.py"))
+    assert get_variant(opts, progress=False).timings == {}      # not even derived
+    for mod in (cache, build_mod):
+        monkeypatch.setattr(mod, "file_hashes", edited("model/features.py"))
     second = get_variant(opts, progress=False)
     assert second.meta["module"] == first.meta["module"]
     assert "derive (equations + Jacobian)" in second.timings   # the derive reran
@@ -678,9 +698,9 @@ def test_an_edit_the_variant_does_not_use_is_not_recompiled(tmp_path, monkeypatc
     code = ("import epicycle.codegen.cache as c\n"
             "real = c.file_hashes\n"
             "def fake():\n"
-            "    h = real(); h['model/gear_faults.py'] = 'edited'; return h\n"
+            "    h = real(); h['model/features.py'] = 'edited'; return h\n"
             "c.file_hashes = fake\n"
-            "from epicycle.codegen.build import _load\n"
+            "from epicycle.codegen.variants import _load\n"
             f"_load(__import__('pathlib').Path({str(second.folder)!r}), "
             f"{second.meta['module']!r})\n")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
@@ -698,8 +718,44 @@ def test_an_edit_the_variant_does_not_use_is_not_recompiled(tmp_path, monkeypatc
 
 @pytest.mark.slow
 def test_second_build_does_no_work():
+    """A standard build whose inputs are unchanged returns from its stamp without
+    importing the model (sympy is never imported)."""
     cmd = [sys.executable, str(ROOT / "codegen" / "build.py")]
     subprocess.run(cmd, check=True, capture_output=True, text=True)
     second = subprocess.run(cmd, check=True, capture_output=True, text=True)
     assert "built " not in second.stdout, second.stdout
     assert "up to date" in second.stdout
+    code = ("import sys\nfrom epicycle.codegen.build import main\nrc = main([])\n"
+            "print('sympy loaded' if 'sympy' in sys.modules else 'no sympy', rc)\n")
+    third = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True,
+                           text=True)
+    assert "no sympy 0" in third.stdout, third.stdout
+
+
+def test_build_stamp_sees_every_change(tmp_path, monkeypatch):
+    """The stamp is up to date only for the same arguments, the same source digests (a
+    new time alone is not a change) and outputs that are still there unchanged."""
+    import os
+
+    from epicycle.codegen import stamp
+    monkeypatch.setenv("EPICYCLE_GENERATED_DIR", str(tmp_path / "gen"))
+    src, out = tmp_path / "a.py", tmp_path / "kernel.so"
+    src.write_text("x = 1\n")
+    out.write_bytes(b"k")
+    monkeypatch.setattr(stamp, "_sources", lambda: {"model/a.py": src})
+    assert not stamp.up_to_date("args")                     # no stamp yet
+    stamp.write("args", [out])
+    assert stamp.up_to_date("args") and not stamp.up_to_date("other args")
+    src.write_text("x = 1  # a comment\n")                 # same tree: unchanged
+    assert stamp.up_to_date("args")
+    src.write_text("x = 2\n")
+    assert not stamp.up_to_date("args")
+    src.write_text("x = 1\n")
+    stamp.write("args", [out])
+    os.utime(out, ns=(1, 1))
+    assert not stamp.up_to_date("args")                     # an output changed
+    stamp.write("args", [out])
+    out.unlink()
+    assert not stamp.up_to_date("args")                     # an output is gone
+    stamp.path().write_text("{torn")
+    assert not stamp.up_to_date("args")

@@ -15,9 +15,9 @@ import pytest
 from conftest import ROOT
 from scipy.integrate import solve_ivp
 
-from epicycle.codegen.build import compile_source
 from epicycle.codegen.cache import file_hashes
 from epicycle.codegen.generate import generate
+from epicycle.codegen.variants import compile_source
 from epicycle.model import System
 from epicycle.model.bodies import Body
 from epicycle.model.connections import TranslationalSupport

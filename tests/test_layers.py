@@ -129,3 +129,21 @@ def test_no_layer_imports_a_later_one():
            if n == layer or n.startswith(layer + ".")
            for d in deps if any(d == x or d.startswith(x + ".") for x in later)]
     assert not bad, bad
+
+
+SCRIPTS = {"epicycle.cli": (), "epicycle.codegen.build": ("epicycle.cli",)}
+"""Command-line modules and the only modules that may import them: the libraries
+(``epicycle.diagnose``, ``epicycle.couple``, the variant loader
+``epicycle.codegen.variants``) are what every layer imports."""
+
+
+def test_libraries_are_not_imported_from_command_line_modules():
+    g = _graph(_modules())
+    bad = [f"{n} -> {d}" for n, deps in g.items() for d in deps
+           if d in SCRIPTS and n not in SCRIPTS[d]]
+    assert not bad, bad
+    for lib in ("diagnose", "couple"):
+        src = (ROOT / "epicycle" / f"{lib}.py").read_text()
+        assert "argparse" not in src and "def register(" not in src, lib
+    assert "def get_variant(" in (ROOT / "codegen" / "variants.py").read_text()
+    assert "def get_variant(" not in (ROOT / "codegen" / "build.py").read_text()

@@ -8,7 +8,7 @@ old runtime folder, and a file prune was not asked to touch (kept).
 
 import json
 
-from epicycle.codegen import build
+from epicycle.codegen import variants as build
 from epicycle.codegen.cache import file_hashes, variant_hash
 from epicycle.codegen.compile import runtime_name
 

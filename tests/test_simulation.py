@@ -148,7 +148,7 @@ def _bad(**change):
     ({"simulation__integrator": "Euler"}, r"simulation.integrator = 'Euler'"),
 ])
 def test_bad_scenarios_fail_before_any_work(change, match, monkeypatch):
-    import epicycle.codegen.build as b
+    import epicycle.codegen.variants as b
 
     def no_build(*a, **k):
         raise AssertionError("built before validation")
@@ -167,7 +167,7 @@ def test_missing_value_without_base_names_the_key():
 
 
 def test_default_scenario_file_matches_the_reference_module():
-    from epicycle.codegen.build import STANDARD_VARIANTS
+    from epicycle.codegen.variants import STANDARD_VARIANTS
     from epicycle.model.reference import DEFAULT_SPEC
     assert scn.options(scn.load(DEFAULT)) == STANDARD_VARIANTS["healthy"]
     data = scn._read(DEFAULT)
@@ -229,7 +229,7 @@ class _Exploding:
 
 
 def test_failure_keeps_what_was_recorded(tmp_path, monkeypatch):
-    import epicycle.codegen.build as b
+    import epicycle.codegen.variants as b
     real = b.get_variant
     monkeypatch.setattr(b, "get_variant", lambda *a, **k: _Exploding(real(*a, **k), 0.13))
     # the Python-level rhs wrapper only reaches scipy's solvers (the compiled loop calls
@@ -322,3 +322,21 @@ def test_ctrl_c_keeps_the_target_and_writes_the_partial_beside_it(tmp_path, monk
     assert not a["complete"] and "interrupted" in a["message"]
     with h5py.File(part, "r") as fh:
         assert 0 < fh["time"].shape[0] < round(0.2 * a["fs"])
+
+
+def test_model_kinds_narrow_the_all_faults_variant():
+    """``[model] kinds`` with ``variant = "all-faults"`` compiles in those kinds only; a
+    kind that is not registered, or a fault of a kind left out, is refused by name."""
+    from epicycle.model import features
+    base = {"base": "default", "model": {"variant": "all-faults",
+                                         "kinds": ["outer_spall", "tooth_crack"]}}
+    sc = scn.from_dict({**base, "faults": [{"kind": "outer_spall", "planet": 1,
+                                            "depth": 1e-5, "width": 0.05}]})
+    assert scn.options(sc).faults == features.all_sites((1,), ["outer_spall", "tooth_crack"])
+    with pytest.raises(scn.ScenarioError, match=r"model.kinds = 'outer_spal'.*did you mean"):
+        scn.from_dict({"base": "default", "model": {"variant": "all-faults",
+                                                    "kinds": ["outer_spal"]}})
+    with pytest.raises(scn.ScenarioError, match=r"faults\[0\].kind = 'inner_spall': must be "
+                       "among model.kinds"):
+        scn.from_dict({**base, "faults": [{"kind": "inner_spall", "planet": 1,
+                                           "depth": 1e-5, "width": 0.05}]})

@@ -169,13 +169,22 @@ def test_lines_json_is_recomputed_from_the_result_files(single_runs, tmp_path):
         assert len(a["unexplained_hz"]) == a["strong"] - a["explained"]
 
 
-def test_study_runs_the_papers_model_prebuilt_by_codegen():
-    """Every study scenario uses the one variant ``python codegen/build.py`` prebuilds:
-    the paper's rigid-ground model with every fault kind."""
-    from epicycle.codegen.build import STANDARD_VARIANTS
+def test_study_runs_one_variant_with_its_own_kinds():
+    """Every study scenario (the paper's cases, the realisations, the diagnosis loop) runs
+    on one variant: the paper's rigid-ground model with the study's kinds on planet 1,
+    derived from its cases; a kind it does not use (the eccentric gear) is not compiled
+    in, so a new kind does not rebuild the study."""
+    from epicycle.model import features
+    from epicycle.model.planetary import ModelOptions
     from epicycle.simulation import scenario as scn
-    opts = {scn.options(sc) for _, sc in build_scenarios(full=True)}
-    assert opts == {STANDARD_VARIANTS["study"]}
+    from epicycle.study.scenarios import build_loop, build_realisations, study_kinds
+    cases = build_scenarios(full=True) + build_realisations() + build_loop()
+    opts = {scn.options(sc) for _, sc in cases}
+    kinds = study_kinds()
+    assert opts == {ModelOptions(faults=features.all_sites((1,), kinds))}
+    used = {f["kind"] for _, sc in cases for f in sc.data.get("faults", [])}
+    assert used <= set(kinds) and "gear_eccentricity" not in kinds
+    assert set(kinds) == used | {"tooth_crack"}
 
 
 def test_manifest_journal_is_applied_and_a_torn_line_left_out(tmp_path):
