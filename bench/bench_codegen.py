@@ -86,10 +86,18 @@ def main():
     report.append(("load of an already built variant (process wall time)", f"{t_warm_load:.2f} s"))
     report.append(("second `python codegen/build.py`, nothing changed", f"{t_noop:.2f} s"))
     print(cold.stdout)
+    for k, val in report:
+        print(f"{k}  {val}", flush=True)
 
     # ---- per-call timings ---------------------------------------------------------------
+    from epicycle.model import features
     for mesh in ("constant", "table"):
         opts = ModelOptions(faults=ALL_FAULTS, mesh=mesh)
+        if mesh == "constant":   # the LLVM peer cannot index a runtime table: the sites
+            # whose kind reads none (the geometric tooth crack's factor is a table)
+            opts = ModelOptions(faults=tuple(s for s in ALL_FAULTS
+                                             if not features.get(s.kind).tables(s, opts)),
+                                mesh=mesh)
         m = get_variant(opts)
         system = build(opts)
         d = system.derive()

@@ -89,9 +89,9 @@ def planetary_kinematics(path, meas, *, gearbox, teeth, bearing, geometry, plane
         sc = scn.load(gearbox)
         g = sc.data["gearbox"]
         zs, zp, zr = g["z_sun"], g["z_planet"], g["z_ring"]
-        geo = scn.geometry(sc.data["bearing"])
+        geo = sc.geometry
         d_ball, d_pitch, n_balls, alpha = geo.d_ball, geo.d_pitch, geo.n_balls, geo.contact_angle
-        n_planets = sc.data["model"].get("planets", 3)
+        n_planets = sc.planets
         if planets is not None and planets != n_planets:
             raise ValueError(f"--planets {planets} contradicts {gearbox} (planets = {n_planets})")
         stated = sc.data["bearing"].get("catalogue")

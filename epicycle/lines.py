@@ -827,12 +827,10 @@ def scenario_catalogue(sc, *, frame: str = "carrier", bounds: Bounds | None = No
                        faults: bool = True) -> Catalogue:
     """The catalogue of a scenario (:class:`epicycle.simulation.scenario.Scenario`): its
     kinematics and, with ``faults=True``, its ``[[faults]]``."""
-    from epicycle.simulation import scenario as scn
-    from epicycle.simulation.run import frequencies
-    geo = scn.geometry(sc.data["bearing"])
+    geo = sc.geometry
     sigs = fault_signatures(sc.data.get("faults", []), geo.n_balls,
-                            harmonics=sc.data["model"].get("harmonics", 1)) if faults else []
-    return catalogue(frequencies(sc), geo.n_balls, sigs, frame=frame, bounds=bounds,
+                            harmonics=sc.data["model"]["harmonics"]) if faults else []
+    return catalogue(dict(sc.frequencies), geo.n_balls, sigs, frame=frame, bounds=bounds,
                      sensor_width=sensor_width(sc.data))
 
 

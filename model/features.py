@@ -85,7 +85,11 @@ class Key:
 
     def rule(self) -> str:
         """The key's rule as text (docs and error messages)."""
-        if self.choices:
+        if self.type is bool:
+            return "must be true or false"
+        if self.type is list:
+            return "must be an array"
+        if self.choices and self.type is str:
             return f"must be one of {list(self.choices)}"
         parts = []
         if self.lo is not None:
@@ -93,11 +97,30 @@ class Key:
         if self.hi is not None:
             parts.append(f"{'<' if self.hi_open else '<='} {self.hi:g}")
         what = "a whole number" if self.whole or self.type is int else "a number"
-        return f"must be {what}" + (f" {' and '.join(parts)}" if parts else "") + \
+        text = f"must be {what}" + (f" {' and '.join(parts)}" if parts else "") + \
             (f" {self.unit}" if self.unit not in ("", "1") and parts else "")
+        if self.choices:   # a number that also takes these words
+            text += " or " + " or ".join(repr(c) for c in self.choices)
+        return text
 
     def check(self, value) -> None:
-        """Raise :class:`FeatureError` if ``value`` breaks the key's type or range."""
+        """Raise :class:`FeatureError` if ``value`` breaks the key's type or range.
+
+        ``type`` is ``float``, ``int``, ``str``, ``bool`` or ``list`` (an array whose
+        elements the owner checks); a number key with ``choices`` also takes those words
+        (``oversample = "auto"``)."""
+        if self.type is bool:
+            if not isinstance(value, bool):
+                raise FeatureError(self.name, value, self.rule())
+            return
+        if self.type is list:
+            if not isinstance(value, list):
+                raise FeatureError(self.name, value, self.rule())
+            return
+        if self.type is not str and self.choices and isinstance(value, str):
+            if value not in self.choices:
+                raise FeatureError(self.name, value, self.rule())
+            return
         if self.type is str:
             if not isinstance(value, str):
                 raise FeatureError(self.name, value, "must be text")

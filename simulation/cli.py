@@ -36,7 +36,7 @@ def cmd_frequencies(args) -> int:
     from .scenario import load
     sc = load(args.scenario)
     f = frequencies(sc)
-    f.update(gear_fault_frequencies(f, sc.data["model"].get("planets", 3)))
+    f.update(gear_fault_frequencies(f, sc.planets))
     keys = ["f_c", "f_o_c", "f_cg_c", "f_b_c", "bpfo_c", "bpfi_c", "bsf2_c", "f_mesh", "f_o",
             "f_s_c", "sun_tooth_c", "planet_tooth_c", "ring_tooth_c"]
     if args.json:

@@ -38,10 +38,10 @@ def mesh_report(sc) -> dict:
     geo = geometry_mesh_stiffness(d, size)
     gears = mesh_gears(d, planet_bore_radius(d))
     mode = d["mesh"]["stiffness"]
-    ha = g.get("addendum_coefficient", 1.0)
+    ha = g["addendum_coefficient"]
     out = {"scenario": d["scenario"]["name"], "stiffness_model": mode, "meshes": {}}
     cracks = [f for f in d.get("faults", []) if f["kind"] == "tooth_crack"]
-    ctx = scn.fault_context(d, scn.geometry(d["bearing"]))
+    ctx = sc.context
     for i, (kind, name, z1, z2, internal) in enumerate(MESHES):
         eps = contact_ratio(g[f"z_{z1}"], g[f"z_{z2}"], internal, g["module"],
                             g["pressure_angle"], ha)

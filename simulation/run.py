@@ -14,7 +14,6 @@ from pathlib import Path
 import numpy as np
 
 import epicycle
-from epicycle.kinematics import carrier_speed_for_outer_race, planetary_frequencies
 
 from . import recording
 from . import scenario as scn
@@ -57,14 +56,7 @@ def prepare(sc: scn.Scenario, variant: str | None = None, build: bool = True):
 
 def frequencies(sc: scn.Scenario) -> dict:
     """Characteristic frequencies of the scenario (Hz), keys as ``epicycle frequencies``."""
-    d = sc.data
-    g = d["gearbox"]
-    geo = scn.geometry(d["bearing"])
-    omega_c = carrier_speed_for_outer_race(d["operating"]["outer_race_speed"], g["z_planet"],
-                                           g["z_ring"])
-    f = planetary_frequencies(omega_c / (2 * np.pi), g["z_ring"], g["z_planet"], geo.d_ball,
-                              geo.d_pitch, geo.n_balls, geo.contact_angle, z_sun=g["z_sun"])
-    return f.as_dict()
+    return dict(sc.frequencies)   # derived once, when the scenario was validated
 
 
 def recording_plan(model, p, y0, fs: float, oversample) -> dict:
@@ -121,7 +113,7 @@ def simulate(sc: scn.Scenario, out_path, *, duration: float | None = None, progr
     run_in, dur, fs = sim["run_in"], sim["duration"], sim["fs"]
     y_kin = kinematic_state(model, values)
     y_eq, _ = static_equilibrium(model, p, y_kin)
-    plan = recording_plan(model, p, y_eq, fs, sim.get("oversample", "auto"))
+    plan = recording_plan(model, p, y_eq, fs, sim["oversample"])
     q, half = plan["q"], plan["filter"].half
     # output samples n = 0..n_out-1 at run_in + n/fs; the filter needs `half` output
     # periods of internal samples on each side, so the run starts early enough (from a
@@ -147,7 +139,7 @@ def simulate(sc: scn.Scenario, out_path, *, duration: float | None = None, progr
     def finished():  # the decimated signals, with the measurement noise if asked for
         signals, state = recorder.result()
         if snr is not None:
-            signals = add_noise(signals, snr, sim.get("seed", 0))
+            signals = add_noise(signals, snr, sim["seed"])
         return signals, state
 
     attrs = {"package_version": epicycle.__version__, "scenario_name": sc.name,
@@ -156,12 +148,12 @@ def simulate(sc: scn.Scenario, out_path, *, duration: float | None = None, progr
              "model_options": opts.as_dict(), "fs": float(fs), "run_in": float(run_in),
              "duration": float(dur), "equilibrium": eq, "frequencies": frequencies(sc),
              "recording": plan["info"], "noise_snr_db": "none" if snr is None else float(snr),
-             "seed": int(sim.get("seed", 0))}
+             "seed": int(sim["seed"])}
     t_out = run_in + np.arange(n_out) / fs
     try:
         res = integrate(model, p, y0, t_start=t_start, t_end=float(t_int[-1]), t_record=t_int,
                         sink=recorder, method=sim["integrator"], rtol=sim["rtol"],
-                        chunk=sim.get("chunk", 0.05), progress=progress,
+                        chunk=sim["chunk"], progress=progress,
                         max_step=sim.get("max_step"))
     except KeyboardInterrupt:   # keep what was recorded, beside the target
         signals, state = finished()

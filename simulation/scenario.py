@@ -17,6 +17,7 @@ import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
+from types import MappingProxyType
 
 from epicycle.kinematics import (
     arrangement_problems,
@@ -25,9 +26,8 @@ from epicycle.kinematics import (
 )
 from epicycle.model import features
 from epicycle.model.features import Context, FeatureError
-from epicycle.model.frame import OMEGA_MODES
 from epicycle.model.hertz import CATALOGUE, BallBearingGeometry
-from epicycle.model.planetary import OPTION_RANGES, ModelOptions
+from epicycle.model.planetary import ModelOptions
 from epicycle.model.reference import (
     GEOMETRY_DEFAULTS,
     bearing_geometry,
@@ -36,13 +36,10 @@ from epicycle.model.reference import (
     geometry_mesh_stiffness,
 )
 
-from .integrate import INTEGRATORS  # one list of integrators
+from . import schema
+from .schema import MAX_RUN_IN, MAX_SAMPLES, MESH_STIFFNESS, SECTIONS, VARIANTS  # noqa: F401
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
-
-
-VARIANTS = ("minimal", "all-faults")
-"""Compiled variants a scenario can run on (:func:`options`)."""
 
 
 class ScenarioError(ValueError):
@@ -50,36 +47,6 @@ class ScenarioError(ValueError):
 
 
 _NUM = (int, float)
-SCHEMA = {
-    "scenario": {"name": str, "description": str},
-    "model": {"planets": int, "balls": int, "omega": str, "harmonics": int, "table_size": int,
-              "variant": str, "kinds": list, "housing": bool},
-    "gearbox": {"z_sun": int, "z_planet": int, "z_ring": int, "module": _NUM,
-                "pressure_angle": _NUM, "face_width": _NUM, "density": _NUM,
-                "mesh_damping_ratio": _NUM, "support_stiffness": _NUM,
-                "support_damping_ratio": _NUM, "ring_torsional_stiffness": _NUM,
-                "carrier_mass": _NUM, "carrier_inertia": _NUM, "housing_mass": _NUM,
-                "housing_stiffness": _NUM, "housing_damping_ratio": _NUM,
-                "addendum_coefficient": _NUM, "dedendum_coefficient": _NUM,
-                "fillet_radius_coefficient": _NUM, "youngs_modulus": _NUM,
-                "poisson_ratio": _NUM, "sun_bore_radius": _NUM},
-    "mesh": {"stiffness": str, "single_pair_stiffness": _NUM, "smoothing": _NUM,
-             "sun_planet": list, "ring_planet": list, "sun_ring_phase": _NUM},
-    "bearing": {"catalogue": str, "d_ball": _NUM, "d_pitch": _NUM, "n_balls": int,
-                "clearance": _NUM, "conformity": _NUM, "m_inner": _NUM, "m_outer": _NUM,
-                "m_sprung": _NUM, "sprung_frequency": _NUM, "sprung_damping_ratio": _NUM,
-                "k_pin": _NUM, "k_bore": _NUM, "cage0": _NUM},
-    "operating": {"outer_race_speed": _NUM, "load_torque": _NUM, "motor_inertia": _NUM,
-                  "load_inertia": _NUM, "input_shaft_stiffness": _NUM,
-                  "output_shaft_stiffness": _NUM, "speed_loop_bandwidth": _NUM},
-    "simulation": {"run_in": _NUM, "duration": _NUM, "fs": _NUM, "integrator": str,
-                   "rtol": _NUM, "chunk": _NUM, "max_step": _NUM, "oversample": (int, str),
-                   "noise_snr_db": _NUM, "seed": int, "allow_aliasing": bool},
-    "parameters": None,  # raw model parameters, SI
-}
-MESH_STIFFNESS = ("square-wave", "geometry", "table", "constant")
-"""``[mesh] stiffness``: the contact-ratio square wave, the potential-energy stiffness of
-the gears' geometry (:mod:`epicycle.model.tooth_stiffness`), a user table, a constant."""
 
 
 def _check_tooth_geometry(data, err):
@@ -101,22 +68,12 @@ def _check_tooth_geometry(data, err):
 
 
 def _check_tooth_ranges(data, err):
-    """Ranges of the tooth-geometry keys (they also set the square wave's contact ratio)."""
+    """The tooth-geometry rules across keys (each key's own range is in the schema)."""
     g = {**GEOMETRY_DEFAULTS, **data["gearbox"]}
-    if not 0.5 <= g["addendum_coefficient"] <= 1.5:
-        err("gearbox.addendum_coefficient", g["addendum_coefficient"],
-            "must be in [0.5, 1.5] modules")
-    if not g["addendum_coefficient"] < g["dedendum_coefficient"] <= 2.0:
+    if not g["addendum_coefficient"] < g["dedendum_coefficient"]:
         err("gearbox.dedendum_coefficient", g["dedendum_coefficient"],
             f"must exceed the addendum ({g['addendum_coefficient']:g} modules: a tip clearance) "
             "and be at most 2 modules")
-    if not 0 <= g["fillet_radius_coefficient"] <= 0.6:
-        err("gearbox.fillet_radius_coefficient", g["fillet_radius_coefficient"],
-            "must be in [0, 0.6] modules (ISO 53 racks: 0.25-0.4)")
-    if not 0 <= g["poisson_ratio"] < 0.5:
-        err("gearbox.poisson_ratio", g["poisson_ratio"], "must be in [0, 0.5)")
-    if not 1e9 <= g["youngs_modulus"] <= 1e12:
-        err("gearbox.youngs_modulus", g["youngs_modulus"], "must be in [1e9, 1e12] Pa")
     r_root = g["module"] * (g["z_sun"] / 2 - g["dedendum_coefficient"])
     if g["sun_bore_radius"] is not None and not 0 < g["sun_bore_radius"] < r_root:
         err("gearbox.sun_bore_radius", g["sun_bore_radius"], f"must be > 0 and below the sun's "
@@ -178,16 +135,28 @@ def _read(path: Path) -> dict:
     return read_toml(path)
 
 
-@dataclass
+@dataclass(frozen=True)
 class Scenario:
-    """A validated scenario (the merged TOML data) and its identity."""
+    """A scenario resolved once: the merged, validated TOML data with the schema's
+    defaults filled in (read it, do not change it: :meth:`with_overrides` makes another),
+    its source, and what validation derived from it: the planet bearing's
+    ``geometry``, the characteristic ``frequencies`` (Hz, keys as ``epicycle
+    frequencies``) and the fault checks' ``context``.  Every consumer reads these; none
+    derives them again."""
 
     data: dict
     source: str
+    geometry: BallBearingGeometry
+    frequencies: MappingProxyType
+    context: Context
 
     @property
     def name(self) -> str:
         return self.data["scenario"]["name"]
+
+    @property
+    def planets(self) -> int:
+        return self.data["model"]["planets"]
 
     @property
     def content_hash(self) -> str:
@@ -226,8 +195,8 @@ def from_dict(data: dict, source: str = "<dict>", base_dir: Path | None = None) 
             raise ScenarioError(f"{source}: base = {base!r} must name a file in scenarios/")
         data = _merge(_read((base_dir or SCENARIO_DIR) / f"{base}.toml"), data)
         data.pop("base", None)
-    validate(data, source)
-    return Scenario(data, source)
+    r = validate(data, source)
+    return Scenario(data, source, r.geometry, MappingProxyType(r.frequencies), r.context)
 
 
 def _type_ok(v, t):
@@ -247,36 +216,12 @@ def _nearest(name, known) -> str:
     return f"; did you mean {close[0]!r}?" if close else ""
 
 
-POSITIVE = {
-    "gearbox": ("density", "support_stiffness", "ring_torsional_stiffness", "carrier_mass",
-                "carrier_inertia", "housing_mass", "housing_stiffness", "addendum_coefficient",
-                "dedendum_coefficient", "youngs_modulus", "sun_bore_radius"),
-    "bearing": ("d_ball", "d_pitch", "m_inner", "m_outer", "m_sprung", "sprung_frequency",
-                "k_pin", "k_bore", "conformity"),
-    "operating": ("motor_inertia", "load_inertia", "input_shaft_stiffness",
-                  "output_shaft_stiffness", "speed_loop_bandwidth"),
-    "mesh": ("single_pair_stiffness",),
-}
-"""Keys that must be > 0 (a mass, inertia, stiffness or density of zero has no model)."""
-
-DAMPING_RATIOS = {"gearbox": ("mesh_damping_ratio", "support_damping_ratio",
-                              "housing_damping_ratio"),
-                  "bearing": ("sprung_damping_ratio",)}
-"""Fractions of critical damping, in [0, 1): an overdamped connection is refused."""
-
 SPEED_FACTOR_LIMIT = 1.0e6
 """Highest speed factor ``n d_m`` of a planet bearing, rpm x mm: the outer race's speed
 against the carrier times the pitch diameter.  Oil-lubricated deep-groove ball bearings
 are rated up to about 0.5-1e6 in rolling-bearing practice (the ``n d_m`` speed factor of
 manufacturers' catalogues); above 1e6 the model's premises (no centrifugal ball loads,
 no gyroscopic moments, no cage slip, no lubricant film) no longer hold."""
-
-MAX_SAMPLES = 2e7
-"""Most output samples per signal of one run (``duration * fs``): about 30 signals of
-8 bytes each are held in memory before they are written."""
-
-MAX_RUN_IN = 100.0
-"""Longest run-in, s."""
 
 FS_PER_MESH = 2.56
 """``simulation.fs`` must be at least this many times the mesh frequency (the analyser
@@ -300,7 +245,7 @@ def waviness_limit(data: dict, geo) -> tuple[float, float, float]:
     """
     from epicycle.model.hertz import ball_stiffness
     g = data["gearbox"]
-    planets = data["model"].get("planets", 3)
+    planets = data["model"]["planets"]
     r_c = g["module"] * (g["z_sun"] + g["z_planet"]) / 2
     f_r = data["operating"]["load_torque"] / (planets * r_c)
     q = 5 * f_r / geo.n_balls
@@ -309,56 +254,55 @@ def waviness_limit(data: dict, geo) -> tuple[float, float, float]:
     return WAVINESS_LIMIT * (c + delta), c, delta
 
 
-def validate(data: dict, source: str = "<dict>") -> None:
-    """Check every key, type and rule; raise :class:`ScenarioError`."""
+def _check_keys(data: dict, err) -> None:
+    """Each section's keys through their :class:`~epicycle.model.features.Key` records
+    (:mod:`epicycle.simulation.schema`): known, of their type, in their range, present
+    when required; the defaults filled in."""
+    known = list(SECTIONS) + ["parameters", "faults", "sensors"]
+    for sec in data:
+        if sec not in known:
+            err(f"[{sec}]", "...", f"unknown section{_nearest(sec, known)} (allowed: "
+                f"{sorted(known)})")
+    for sec in list(SECTIONS) + ["parameters"]:
+        if sec not in data:
+            err(f"[{sec}]", None, "section missing (or set base = \"default\")")
+        if not isinstance(data[sec], dict):
+            err(f"[{sec}]", data[sec], "must be a table")
+    for k, v in data["parameters"].items():   # raw model parameters (names: the model's)
+        if not _type_ok(v, _NUM) or not math.isfinite(v):
+            err(f"parameters.{k}", v, "must be a finite number (SI)")
+    for sec, keys in SECTIONS.items():
+        table = data[sec]
+        by_name = schema.keys(sec)
+        for k, v in table.items():
+            if k not in by_name:
+                err(f"{sec}.{k}", v, f"unknown key{_nearest(k, by_name)} (allowed: "
+                    f"{sorted(by_name)})")
+            try:
+                by_name[k].check(v)
+            except FeatureError as exc:
+                err(f"{sec}.{k}", v, exc.rule)
+        for key in keys:
+            if key.required and key.name not in table:
+                err(f"{sec}.{key.name}", None, "required value missing")
+        for k, v in schema.defaults(sec).items():
+            table.setdefault(k, v)
+
+
+def validate(data: dict, source: str = "<dict>") -> Resolved:
+    """Check every key, type and rule (each key's own from the schema, then those that
+    involve several); fill the schema's defaults into ``data``; return what the checks
+    derived (the bearing geometry, the frequencies), so that nothing derives them again.
+    Raise :class:`ScenarioError`."""
     def err(key, value, rule):
         raise ScenarioError(f"{source}: {key} = {value!r}: {rule}")
 
-    for sec in data:
-        if sec not in SCHEMA and sec not in ("faults", "sensors"):
-            err(f"[{sec}]", "...", f"unknown section{_nearest(sec, list(SCHEMA) + ['faults', 'sensors'])}"
-                f" (allowed: {sorted(SCHEMA) + ['faults', 'sensors']})")
-    for sec, keys in SCHEMA.items():
-        if sec not in data:
-            err(f"[{sec}]", None, "section missing (or set base = \"default\")")
-        if keys is None:
-            for k, v in data[sec].items():
-                if not _type_ok(v, _NUM) or not math.isfinite(v):
-                    err(f"{sec}.{k}", v, "must be a finite number (SI)")
-            continue
-        if not isinstance(data[sec], dict):
-            err(f"[{sec}]", data[sec], "must be a table")
-        for k, v in data[sec].items():
-            if k not in keys:
-                err(f"{sec}.{k}", v, f"unknown key{_nearest(k, keys)} (allowed: {sorted(keys)})")
-            if not _type_ok(v, keys[k]):
-                tname = (" or ".join(x.__name__ for x in keys[k]) if isinstance(keys[k], tuple)
-                         and keys[k] is not _NUM else getattr(keys[k], "__name__", "number"))
-                err(f"{sec}.{k}", v, f"must be of type {tname}")
-            if keys[k] is _NUM and not math.isfinite(v):
-                err(f"{sec}.{k}", v, "must be finite")
-    required = {
-        "scenario": ["name"], "gearbox": ["z_sun", "z_planet", "z_ring", "module",
-                                          "pressure_angle", "face_width"],
-        "bearing": ["clearance"], "operating": ["outer_race_speed", "load_torque"],
-        "simulation": ["run_in", "duration", "fs", "integrator", "rtol"],
-        "mesh": ["stiffness"],
-    }
-    for sec, keys in required.items():
-        for k in keys:
-            if k not in data[sec]:
-                err(f"{sec}.{k}", None, "required value missing")
+    _check_keys(data, err)
     name = data["scenario"]["name"]
     if not name.replace("-", "_").isidentifier():
         err("scenario.name", name, "must be an identifier (letters, digits, '_', '-')")
     g = data["gearbox"]
-    for k in ("module", "face_width", "pressure_angle"):
-        if not g[k] > 0:
-            err(f"gearbox.{k}", g[k], "must be > 0")
-    for k in ("z_sun", "z_planet", "z_ring"):
-        if g[k] < 8:
-            err(f"gearbox.{k}", g[k], "must be a tooth number >= 8")
-    planets = data["model"].get("planets", 3)
+    planets = data["model"]["planets"]
     # concentric gears, equal spacing, room for the planets: one rule set, shared with
     # the diagnosis (epicycle.kinematics.arrangement_problems)
     for what, value, rule in arrangement_problems(g["z_sun"], g["z_planet"], g["z_ring"], planets):
@@ -367,17 +311,10 @@ def validate(data: dict, source: str = "<dict>") -> None:
             rule = rule.replace(f"the {planets} planets", f"model.planets = {planets}")
         err(key, value, rule)
     m_ = data["model"]
-    for k, (lo, hi) in OPTION_RANGES.items():   # the model's own option ranges
-        if k in m_ and not lo <= m_[k] <= hi:
-            err(f"model.{k}", m_[k], f"must be an integer in {lo}..{hi}")
-    if m_.get("omega", "state") not in OMEGA_MODES:
-        err("model.omega", m_["omega"], f"must be one of {OMEGA_MODES}")
-    if m_.get("variant", "minimal") not in VARIANTS:
-        err("model.variant", m_["variant"], f"must be one of {VARIANTS}")
     if "kinds" in m_:
         ks = m_["kinds"]
         names = features.kind_names()
-        if m_.get("variant", "minimal") != "all-faults":
+        if m_["variant"] != "all-faults":
             err("model.kinds", ks, "goes with model.variant = \"all-faults\" (the kinds it "
                 "compiles in)")
         if not ks or not all(isinstance(k, str) for k in ks) or len(set(ks)) != len(ks):
@@ -390,19 +327,6 @@ def validate(data: dict, source: str = "<dict>") -> None:
             if isinstance(f, dict) and f.get("kind") in names and f["kind"] not in ks:
                 err(f"faults[{i}].kind", f["kind"], f"must be among model.kinds {ks} (the "
                     "variant would not carry it)")
-    for sec, keys in DAMPING_RATIOS.items():
-        for k in keys:
-            if k in data[sec] and not 0 <= data[sec][k] < 1:
-                err(f"{sec}.{k}", data[sec][k], "must be a damping ratio in [0, 1) (fraction of "
-                    "critical; 1 and above is overdamped)")
-    for sec in ("gearbox", "bearing", "operating"):
-        for k, v in data[sec].items():
-            if isinstance(v, _NUM) and not isinstance(v, bool) and v < 0:
-                err(f"{sec}.{k}", v, "must be >= 0")
-    for sec, keys in POSITIVE.items():
-        for k in keys:
-            if k in data[sec] and not data[sec][k] > 0:
-                err(f"{sec}.{k}", data[sec][k], "must be > 0")
     pa = g["pressure_angle"]
     if not math.radians(10) <= pa <= math.radians(45):
         hint = (f" (it looks like degrees: {pa:g} deg = {math.radians(pa):.6g} rad)"
@@ -410,15 +334,10 @@ def validate(data: dict, source: str = "<dict>") -> None:
         err("gearbox.pressure_angle", pa, "must be an involute pressure angle in [10, 45] deg = "
             f"[{math.radians(10):.4f}, {math.radians(45):.4f}] rad{hint}")
     m = data["mesh"]
-    if m["stiffness"] not in MESH_STIFFNESS:
-        err("mesh.stiffness", m["stiffness"], f"must be one of {list(MESH_STIFFNESS)}")
     _check_tooth_ranges(data, err)
-    if m.get("single_pair_stiffness", 1.0) < 0 or m.get("smoothing", 0.04) < 0:
-        k = "smoothing" if m.get("smoothing", 0.04) < 0 else "single_pair_stiffness"
-        err(f"mesh.{k}", m[k], "must be >= 0")
     if m["stiffness"] == "square-wave":   # model/reference.py mesh_stiffness_table
         try:
-            ha = g.get("addendum_coefficient", 1.0)
+            ha = g["addendum_coefficient"]
             eps = {"sun": contact_ratio(g["z_sun"], g["z_planet"], False, g["module"],
                                         g["pressure_angle"], ha),
                    "ring": contact_ratio(g["z_planet"], g["z_ring"], True, g["module"],
@@ -430,13 +349,13 @@ def validate(data: dict, source: str = "<dict>") -> None:
                 err("gearbox.z_sun, z_planet, z_ring, pressure_angle", "...", f"give a {name}-planet "
                     f"contact ratio of {e:.4g}; the square-wave mesh needs it in (1, 2) (or use "
                     "mesh.stiffness = 'table')")
-        smooth = m.get("smoothing", 0.04)
+        smooth = m["smoothing"]
         room = min(min(e - 1, 2 - e) for e in eps.values())
         if not 0 < smooth < room:
             err("mesh.smoothing", smooth, f"must be in (0, {room:.4g}) cycles: smaller than both "
                 "contact zones of the mesh cycle")
     if m["stiffness"] == "geometry":   # each pair's engagement ramp (tooth_stiffness)
-        ha = g.get("addendum_coefficient", 1.0)
+        ha = g["addendum_coefficient"]
         try:
             eps = [contact_ratio(g["z_sun"], g["z_planet"], False, g["module"],
                                  g["pressure_angle"], ha),
@@ -445,7 +364,7 @@ def validate(data: dict, source: str = "<dict>") -> None:
         except ValueError:
             eps = []
         room = min([min(e % 1.0, 1 - e % 1.0) for e in eps] or [0.5])
-        smooth = m.get("smoothing", 0.04)
+        smooth = m["smoothing"]
         if not 0 <= smooth < room:
             err("mesh.smoothing", smooth, f"must be in [0, {room:.4g}) cycles: smaller than "
                 "the zones where the number of pairs in contact is constant")
@@ -486,8 +405,6 @@ def validate(data: dict, source: str = "<dict>") -> None:
             f"{b.get('n_balls', b.get('catalogue'))!r}); give the number of balls in [bearing]")
     _check_tooth_geometry(data, err)   # after the bearing: the planet's bore is its seat
     op = data["operating"]
-    if not op["outer_race_speed"] > 0:
-        err("operating.outer_race_speed", op["outer_race_speed"], "must be > 0 rad/s")
     ndm = op["outer_race_speed"] * 60 / (2 * math.pi) * geo.d_pitch * 1e3
     if ndm > SPEED_FACTOR_LIMIT:
         err("operating.outer_race_speed", op["outer_race_speed"], f"gives a speed factor n d_m = "
@@ -496,50 +413,20 @@ def validate(data: dict, source: str = "<dict>") -> None:
             f"{SPEED_FACTOR_LIMIT / (geo.d_pitch * 1e3) * 2 * math.pi / 60:.4g} rad/s for this "
             "bearing")
     s = data["simulation"]
-    for k in ("duration", "fs", "rtol"):
-        if not s[k] > 0:
-            err(f"simulation.{k}", s[k], "must be > 0")
-    if s["run_in"] < 0:
-        err("simulation.run_in", s["run_in"], "must be >= 0")
-    if s["integrator"] not in INTEGRATORS:
-        err("simulation.integrator", s["integrator"], f"must be one of {INTEGRATORS}")
-    if not 1e-12 <= s["rtol"] <= 1e-2:
-        err("simulation.rtol", s["rtol"], "must be in [1e-12, 1e-2]")
     if s["duration"] * s["fs"] < 64:
         err("simulation.duration * fs", s["duration"] * s["fs"], "must give >= 64 samples")
-    for k in ("chunk", "max_step"):
-        if k in s and not s[k] > 0:
-            err(f"simulation.{k}", s[k], "must be > 0 s")
-    if s["fs"] > 1e7:
-        err("simulation.fs", s["fs"], "must be at most 1e7 Hz (the model's highest natural "
-            "frequency is tens of kHz)")
     if s["duration"] * s["fs"] > MAX_SAMPLES:
         err("simulation.duration * fs", s["duration"] * s["fs"], f"is more than {MAX_SAMPLES:.0e} "
             "samples per signal (memory: about 30 signals of 8 bytes each); split the record")
-    if s["run_in"] > MAX_RUN_IN:
-        err("simulation.run_in", s["run_in"], f"must be at most {MAX_RUN_IN:g} s (transients of "
-            "the default gearbox decay in well under 1 s)")
-    if "allow_aliasing" in s and not isinstance(s["allow_aliasing"], bool):
-        err("simulation.allow_aliasing", s["allow_aliasing"], "must be true or false")
     omega_c = carrier_speed_for_outer_race(op["outer_race_speed"], g["z_planet"], g["z_ring"])
-    f_mesh = planetary_frequencies(omega_c / (2 * math.pi), g["z_ring"], g["z_planet"],
-                                   geo.d_ball, geo.d_pitch, geo.n_balls, geo.contact_angle,
-                                   z_sun=g["z_sun"]).f_mesh
-    if s["fs"] < FS_PER_MESH * f_mesh and not s.get("allow_aliasing", False):
+    freqs = planetary_frequencies(omega_c / (2 * math.pi), g["z_ring"], g["z_planet"],
+                                  geo.d_ball, geo.d_pitch, geo.n_balls, geo.contact_angle,
+                                  z_sun=g["z_sun"]).as_dict()
+    f_mesh = freqs["f_mesh"]
+    if s["fs"] < FS_PER_MESH * f_mesh and not s["allow_aliasing"]:
         err("simulation.fs", s["fs"], f"is below {FS_PER_MESH} x the mesh frequency "
             f"{f_mesh:.5g} Hz = {FS_PER_MESH * f_mesh:.5g} Hz: the mesh line would not be recorded "
             "(raise fs, or set simulation.allow_aliasing = true)")
-    if "oversample" in s:
-        ov = s["oversample"]
-        if isinstance(ov, str) and ov != "auto":
-            err("simulation.oversample", ov, "must be \"auto\" or an integer >= 1")
-        if isinstance(ov, int) and not 1 <= ov <= 64:
-            err("simulation.oversample", ov, "must be \"auto\" or an integer in 1..64 "
-                "(1: point samples, aliasing allowed)")
-    if "noise_snr_db" in s and not -40 <= s["noise_snr_db"] <= 200:
-        err("simulation.noise_snr_db", s["noise_snr_db"], "must be in [-40, 200] dB")
-    if "seed" in s and not 0 <= s["seed"] < 2 ** 63:
-        err("simulation.seed", s["seed"], "must be an integer >= 0")
     def check_table(where, table, keys, what):
         """Unknown keys and wrong types in one [[sensors]]/[[faults]] table."""
         for k, v in table.items():
@@ -603,6 +490,17 @@ def validate(data: dict, source: str = "<dict>") -> None:
             err(f"{where}", kind_name, f"a second {site.label()} (kind"
                 f"{'' if not site.part else ', ' + site.part}, planet)")
         seen.add(site)
+    return Resolved(geo, freqs, ctx)
+
+
+@dataclass(frozen=True)
+class Resolved:
+    """What validating a scenario derives (:func:`validate`), kept on the
+    :class:`Scenario` so that no consumer derives it again."""
+
+    geometry: BallBearingGeometry
+    frequencies: dict
+    context: Context
 
 
 def mean_mesh_stiffness(data: dict) -> tuple:
@@ -611,14 +509,14 @@ def mean_mesh_stiffness(data: dict) -> tuple:
     import numpy as np
 
     from epicycle.model.reference import gearbox_values
-    _, tables = gearbox_values(data, data["model"].get("planets", 3), 256)
+    _, tables = gearbox_values(data, data["model"]["planets"], 256)
     return tuple(float(np.mean(t)) for t in tables)
 
 
 def fault_context(data: dict, geo) -> Context:
     """The :class:`~epicycle.model.features.Context` of a scenario's fault checks."""
     g = data["gearbox"]
-    planets = data["model"].get("planets", 3)
+    planets = data["model"]["planets"]
     r_c = g["module"] * (g["z_sun"] + g["z_planet"]) / 2
     load = data.get("operating", {}).get("load_torque")
     return Context(n_balls=geo.n_balls, d_ball=geo.d_ball, d_pitch=geo.d_pitch,
@@ -649,8 +547,7 @@ def options(sc: Scenario, variant: str | None = None) -> ModelOptions:
     absent faults get zero amplitude)."""
     d = sc.data
     m = d["model"]
-    geo = geometry(d["bearing"])
-    variant = variant or m.get("variant", "minimal")
+    variant = variant or m["variant"]
     sites = [features.get(f["kind"]).site(f) for f in d.get("faults", [])]
     if variant == "all-faults":
         planets_with = {s.planet for s in sites if features.get(s.kind).on_planet(s)} or {1}
@@ -659,10 +556,10 @@ def options(sc: Scenario, variant: str | None = None) -> ModelOptions:
         faults = tuple(sites)
     else:
         raise ScenarioError(f"{sc.source}: model.variant = {variant!r} must be one of {VARIANTS}")
-    return ModelOptions(planets=m.get("planets", 3), balls=geo.n_balls, omega=m.get("omega", "state"),
+    return ModelOptions(planets=m["planets"], balls=sc.geometry.n_balls, omega=m["omega"],
                         mesh="constant" if d["mesh"]["stiffness"] == "constant" else "table",
-                        harmonics=m.get("harmonics", 1), table_size=m.get("table_size", 256),
-                        faults=faults, housing=m.get("housing", False))
+                        harmonics=m["harmonics"], table_size=m["table_size"],
+                        faults=faults, housing=m["housing"])
 
 
 def to_model(sc: Scenario, opts: ModelOptions):
@@ -677,7 +574,7 @@ def to_model(sc: Scenario, opts: ModelOptions):
     d = {**d, "bearing": _own_bearing(d["bearing"])}
     v, tables = gearbox_values(d, opts.planets, opts.table_size, opts.mesh, opts.omega)
     # faults: every fault site of the variant gets values; absent ones are switched off
-    ctx = fault_context(d, geometry(d["bearing"]))
+    ctx = sc.context
     given = {}
     for f in d.get("faults", []):
         kind = features.get(f["kind"])

@@ -168,12 +168,8 @@ def _families(sc) -> list:
     """The column names of the diagnosis in the sweep's table (what ``diagnose --gearbox``
     reports: each family, one per kind searched over orders)."""
     from epicycle.lines import diagnosis_families
-    from epicycle.simulation import scenario as scn
-    from epicycle.simulation.run import frequencies
-    geo = scn.geometry(sc.data["bearing"])
     out = []
-    for f in diagnosis_families(frequencies(sc), sc.data["model"].get("planets", 3),
-                                int(geo.n_balls)):
+    for f in diagnosis_families(dict(sc.frequencies), sc.planets, int(sc.geometry.n_balls)):
         name = f.kinds[0] if f.searched else f.name
         if name not in out:
             out.append(name)

@@ -135,9 +135,9 @@ def _bad(**change):
 
 @pytest.mark.parametrize("change,match", [
     ({"gearbox__z_ring": 88}, r"gearbox.z_ring = 88: must equal z_sun \+ 2 z_planet = 87"),
-    ({"simulation__fs": -1.0}, r"simulation.fs = -1.0: must be > 0"),
-    ({"operating__load_torque": float("nan")}, r"operating.load_torque = nan: must be finite"),
-    ({"bearing__clearance": -1e-6}, r"bearing.clearance = -1e-06: must be >= 0"),
+    ({"simulation__fs": -1.0}, r"simulation.fs = -1.0: must be a number > 0"),
+    ({"operating__load_torque": float("nan")}, r"operating.load_torque = nan: must be a finite number"),
+    ({"bearing__clearance": -1e-6}, r"bearing.clearance = -1e-06: must be a number >= 0 m"),
     ({"faults__x": {"kind": "inner_waviness", "amp0": 0.0, "amp": 1e-6, "order": 7.5}},
      r"faults\[0\].order = 7.5: must be a whole number"),
     ({"faults__x": {"kind": "outer_spall", "depth": 5e-4, "width": 0.05}},
@@ -340,3 +340,32 @@ def test_model_kinds_narrow_the_all_faults_variant():
                        "among model.kinds"):
         scn.from_dict({**base, "faults": [{"kind": "inner_spall", "planet": 1,
                                            "depth": 1e-5, "width": 0.05}]})
+
+
+def test_one_simulate_derives_the_geometry_and_the_frequencies_once(tmp_path, monkeypatch):
+    """A scenario is resolved once: loading it derives the bearing geometry and the
+    frequencies (its checks need them); simulating it reads them from the
+    :class:`~epicycle.simulation.scenario.Scenario`, and the scenario is frozen."""
+    import dataclasses
+    import functools
+
+    counts = {"geometry": 0, "frequencies": 0, "validate": 0}
+
+    def counted(mod, name, label):
+        f = getattr(mod, name)
+
+        @functools.wraps(f)
+        def g(*a, **k):
+            counts[label] += 1
+            return f(*a, **k)
+        monkeypatch.setattr(mod, name, g)
+    counted(scn, "bearing_geometry", "geometry")
+    counted(scn, "planetary_frequencies", "frequencies")
+    counted(scn, "validate", "validate")
+    sc = short(scn.load(DEFAULT), duration=0.02, run_in=0.01)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        sc.geometry = None
+    before = dict(counts)
+    simulate(sc, tmp_path / "once.h5", progress=False)
+    assert counts == before, (before, counts)
+    assert sc.frequencies["f_mesh"] > 0 and sc.geometry.n_balls == 8
