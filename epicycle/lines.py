@@ -368,7 +368,8 @@ def catalogue(freqs: PlanetaryFrequencies | dict, n_balls: int, faults=(), *,
                         add(((g, k), ("f_mesh", c)), name, "combination", abs(k) + abs(c))
             continue
         desc, own = _fault_family(sig, gens, n_balls, b, free)
-        families[name] = Family(name, desc)
+        doc = _kind_doc(name)   # the kind's own words first, then the rule of its lines
+        families[name] = Family(name, f"{name} ({doc}); its lines: {desc}" if doc else desc)
         for terms, order in own:
             add(terms, name, "primary", order)
         for terms, order in _fault_mixing(sig, gens, n_balls, b, free, max(shifts, default=0)):
@@ -389,6 +390,13 @@ def catalogue(freqs: PlanetaryFrequencies | dict, n_balls: int, faults=(), *,
         families[name].mixing = sorted((ln for k, ln in mine.items() if k not in prim),
                                        key=lambda ln: ln.frequency)
     return Catalogue(lines, families, gens, frame, b)
+
+
+def _kind_doc(name: str) -> str:
+    """The registered kind's one-sentence ``doc`` for a bearing family named after it
+    ("" for a name that is no kind)."""
+    from epicycle.model import features
+    return features.kinds()[name].doc if name in features.kind_names() else ""
 
 
 def _healthy_families(families, add, free, b, gens, reach):

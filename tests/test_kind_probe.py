@@ -81,6 +81,7 @@ except scn.ScenarioError as exc:
 sc = scn.from_dict(data, "probe")
 cat = scenario_catalogue(sc)
 out["catalogue"] = sorted(cat.families)
+out["described"] = cat.families["offsize_ball"].description
 fr = run.frequencies(sc)
 geo = scn.geometry(sc.data["bearing"])
 out["families"] = sorted({k for f in diagnosis_families(fr, 3, int(geo.n_balls))
@@ -125,6 +126,7 @@ def test_a_bearing_kind_from_the_docs_alone(tmp_path):
     # its keys' rules, in one line naming the key
     assert "faults[0].delta" in res["bad"] and "5e-06" in res["bad"]
     assert "offsize_ball" in res["catalogue"]
+    assert res["described"].startswith("offsize_ball (one ball smaller than the others)")
     assert "offsize_ball" in res["families"]
     faults_page = "\n".join(t for n, t in res["pages"].items() if "fault" in n)
     assert "p1_offsize_ball_delta" in faults_page
@@ -238,6 +240,9 @@ fr = run.frequencies(sc)
 out["families"] = sorted({k for f in diagnosis_families(fr, 1, 8) for k in f.kinds})
 pages = write_variant_docs(scn.options(sc), Path("pages"))
 out["pages"] = {p.name: p.read_text() for p in pages}
+from epicycle.model.document import write_docs
+out["features_page"] = {p.name: p.read_text() for p in write_docs(Path("derived"))
+                        }.get("features.md", "")
 run.simulate(sc, Path("oval.h5"), progress=False)
 attrs = read_attrs(Path("oval.h5"))
 out["complete"] = bool(attrs["complete"])
@@ -263,7 +268,8 @@ def test_an_additive_mesh_kind_from_the_docs_alone(tmp_path):
     """A mesh kind of the additive shape (a transmission error), written from
     docs/extending.md in a module outside the tree: its bad value is refused through the
     Context's load and mesh stiffness, it builds and simulates, it is in the catalogue,
-    the diagnosis families, ``diagnose --gearbox``'s ranking and the fault-terms page;
+    the diagnosis families, ``diagnose --gearbox``'s ranking, the fault-terms page and
+    the features page;
     and registering it changes no key of a variant that does not carry it."""
     res = run_probe(tmp_path, "oval_probe", MESH_PROBE, MESH_DRIVER)
     assert res["key_kept"] and res["probe_in_key"] and res["probe_not_in_healthy"]
@@ -272,6 +278,7 @@ def test_an_additive_mesh_kind_from_the_docs_alone(tmp_path):
     assert "gear_ovality" in res["families"]
     faults_page = "\n".join(t for n, t in res["pages"].items() if "fault" in n)
     assert "sun_gear_ovality_amp" in faults_page
+    assert "gear_ovality" in res["features_page"] and "two-lobed" in res["features_page"]
     assert res["complete"]
     assert res["diagnose_rc"] == 0 and "gear_ovality" in res["diagnosed_kinds"]
     assert not res["diagnosed_present"]       # white noise: nothing is present
