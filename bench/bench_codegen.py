@@ -102,8 +102,8 @@ def main():
         system = build(opts)
         d = system.derive()
         v, tabs = random_values(system, rng)
-        if mesh == "table":
-            tabs = default_tables()
+        if mesh == "table":   # the default mesh tables, the kinds' own tables after them
+            tabs = list(default_tables()) + list(tabs[2:])
         p = m.pack(v, tabs)
         y = random_state(system, rng)
         t_rhs = _best(lambda: m.rhs(0.1, y, p), 20000)

@@ -42,6 +42,9 @@ LINES = ("f_o_c", "f_cg_c", "bpfo_c", "bpfi_c", "bsf2_c")
 
 MAX_POINTS = 100_000
 _PATH = re.compile(r"^(?:(faults|sensors)\[(\d+)\]|([a-z_]+))\.([a-z_0-9]+)$")
+_TABLE = re.compile(r"^(faults|sensors)\[(\d+)\]$")
+"""An axis that replaces a whole ``[[faults]]``/``[[sensors]]`` entry: its values are
+tables (a fault of each kind, each with its own keys)."""
 
 
 class SweepError(ValueError):
@@ -50,11 +53,26 @@ class SweepError(ValueError):
 
 def _canonical(path: str) -> str:
     """One spelling per scenario key: ``faults[00].depth`` is ``faults[0].depth``."""
+    whole = _TABLE.match(path)
+    if whole:
+        return f"{whole.group(1)}[{int(whole.group(2))}]"
     table, index, section, key = _PATH.match(path).groups()
     return f"{table}[{int(index)}].{key}" if table else f"{section}.{key}"
 
 
 def _apply(data: dict, path: str, value):
+    whole = _TABLE.match(path)
+    if whole:
+        items = data.setdefault(whole.group(1), [])
+        i = int(whole.group(2))
+        if i > len(items):
+            raise SweepError(f"axes.{path!r}: the base has {len(items)} [[{whole.group(1)}]] "
+                             "entries")
+        if i == len(items):
+            items.append(copy.deepcopy(value))
+        else:
+            items[i] = copy.deepcopy(value)
+        return
     m = _PATH.match(path)
     table, index, section, key = m.groups()
     if section is not None:
@@ -70,9 +88,10 @@ def load_sweep(path) -> tuple[dict, list]:
     """Read and validate a sweep file; ``(spec, [(description, Scenario), ...])``."""
     path = Path(path)
     data = scn.read_toml(path, what="sweep file", error=SweepError)
-    unknown = set(data) - {"sweep", "axes"}
+    unknown = set(data) - {"sweep", "axes", "detection"}
     if unknown:
-        raise SweepError(f"{path}: unknown section(s) {sorted(unknown)} (allowed: sweep, axes)")
+        raise SweepError(f"{path}: unknown section(s) {sorted(unknown)} (allowed: sweep, axes, "
+                         "detection)")
     sw, axes = data.get("sweep", {}), data.get("axes", {})
     for k in sw:
         if k not in ("name", "base", "mode", "metric"):
@@ -91,6 +110,13 @@ def load_sweep(path) -> tuple[dict, list]:
         base_sc = scn.load(base_path)
     except scn.ScenarioError as exc:
         raise SweepError(f"{path}: sweep.base: {exc}") from None
+    detection = None
+    if "detection" in data:
+        from . import detection as det
+        try:
+            detection = det.parse(data["detection"], str(path), base_sc)
+        except ValueError as exc:
+            raise SweepError(str(exc)) from None
     if not isinstance(axes, dict) or not axes:
         raise SweepError(f"{path}: [axes] must give at least one axis, e.g. "
                          '"operating.outer_race_speed" = [40.0, 70.0]')
@@ -100,9 +126,9 @@ def load_sweep(path) -> tuple[dict, list]:
             inner = next(iter(vals), "key")
             raise SweepError(f"{path}: axes.{k!r}: a table, not a list: a dotted key must be "
                              f'quoted, e.g. "{k}.{inner}" = [...]')
-        if not _PATH.match(k):
-            raise SweepError(f"{path}: axes.{k!r}: not a scenario key (section.key or "
-                             "faults[i].key)")
+        if not (_PATH.match(k) or _TABLE.match(k)):
+            raise SweepError(f"{path}: axes.{k!r}: not a scenario key (section.key, "
+                             "faults[i].key, or faults[i] with whole tables)")
         if not isinstance(vals, list) or not vals:
             raise SweepError(f"{path}: axes.{k!r} = {vals!r} must be a non-empty list of values")
         c = _canonical(k)
@@ -112,7 +138,12 @@ def load_sweep(path) -> tuple[dict, list]:
         canonical[c] = k
         kinds = {"number" if isinstance(v, (int, float)) and not isinstance(v, bool) else
                  type(v).__name__ for v in vals}
-        if len(kinds) != 1 or kinds - {"number", "str", "bool"}:
+        if _TABLE.match(k):
+            if kinds != {"dict"}:
+                raise SweepError(f"{path}: axes.{k!r}: the values of a whole-entry axis must "
+                                 "be tables, e.g. [{kind = \"outer_spall\", depth = 1e-5, "
+                                 "width = 0.05}]")
+        elif len(kinds) != 1 or kinds - {"number", "str", "bool"}:
             raise SweepError(f"{path}: axes.{k!r} = {vals!r}: the values of an axis must be all "
                              "numbers, all text or all booleans")
         if len({repr(v) for v in vals}) != len(vals):
@@ -137,7 +168,7 @@ def load_sweep(path) -> tuple[dict, list]:
         close = difflib.get_close_matches(str(metric), allowed, n=1, cutoff=0.6)
         raise SweepError(f"{path}: sweep.metric = {metric!r} must be one of {allowed}"
                          + (f"; did you mean {close[0]!r}?" if close else ""))
-    points = []
+    points, twins = [], {}
     for i, combo in enumerate(combos):
         d = copy.deepcopy(base_sc.data)
         for k, v in zip(names, combo):
@@ -153,9 +184,26 @@ def load_sweep(path) -> tuple[dict, list]:
         except ValueError as exc:
             raise SweepError(f"{path} point {i} ({where}): {exc}") from None
         pid = f"p{i:05d}-{sc.content_hash[:8]}"
-        points.append(({"id": pid, "group": "sweep", "values": dict(zip(names, combo))}, sc))
+        desc = {"id": pid, "group": "sweep",
+                "values": {k: _axis_value(v) for k, v in zip(names, combo)}}
+        if detection is not None:
+            if not sc.data.get("faults"):
+                raise SweepError(f"{path} point {i} ({where}): a detection sweep's point needs "
+                                 "its [[faults]] (the truth); the healthy twins are added")
+            from .detection import twin
+            tw = scn.from_dict(twin(sc.data), f"{path} point {i} (healthy twin)")
+            desc["twin"] = f"h-{tw.content_hash[:10]}"
+            twins.setdefault(desc["twin"], tw)
+        points.append((desc, sc))
     return {"name": name, "mode": mode, "metric": metric, "axes": names,
-            "source": str(path)}, points
+            "source": str(path), "detection": detection, "twins": twins}, points
+
+
+def _axis_value(v):
+    """A point's value of an axis as the table shows it (a whole table: its keys)."""
+    if isinstance(v, dict):
+        return " ".join(f"{k}={x}" for k, x in v.items())
+    return v
 
 
 def _column(entry: dict) -> str:
@@ -298,7 +346,7 @@ def check_outputs(out: Path, source: str, force: bool) -> None:
     """Refuse to replace a ``sweep.csv``/``sweep.png`` that this sweep did not write
     (no marker, or another sweep's), unless ``--force``."""
     mine = (out / MARKER).read_text().strip() if (out / MARKER).is_file() else None
-    for name in ("sweep.csv", "sweep.png"):
+    for name in ("sweep.csv", "sweep.png", "detection.csv", "detection.png"):
         if (out / name).exists() and mine != str(Path(source).resolve()) and not force:
             raise ValueError(f"-o {out}: {name} exists and was not written by this sweep "
                              f"({'written by ' + mine if mine else 'not by epicycle sweep'}); "
@@ -313,13 +361,24 @@ def cmd_sweep(args) -> int:
     out = Path(args.output)
     check_outputs(out, spec["source"], args.force)
     results = out / "results"
-    manifest = run_study(points, results, workers=args.workers, scheduler=args.scheduler,
-                         progress=not args.quiet)
+    twins = [({"id": tid, "group": "healthy twin"}, sc) for tid, sc in spec["twins"].items()]
+    manifest = run_study(points + twins, results, workers=args.workers,
+                         scheduler=args.scheduler, progress=not args.quiet)
     (out / MARKER).write_text(str(Path(spec["source"]).resolve()) + "\n")
     csv_path = analyse(spec, points, results, manifest, out)
     failed = [k for k, v in manifest.items() if v["status"] != "complete"]
-    print(f"sweep {spec['name']}: {len(points) - len(failed)}/{len(points)} points complete; "
-          f"table {csv_path}, plot {out / 'sweep.png'}")
+    print(f"sweep {spec['name']}: {len(points) + len(twins) - len(failed)}/"
+          f"{len(points) + len(twins)} runs complete; table {csv_path}, plot {out / 'sweep.png'}")
+    if spec["detection"] is not None:
+        from . import detection as det
+        ok = [(d, sc) for d, sc in points if manifest.get(d["id"], {}).get("status") == "complete"
+              and manifest.get(d["twin"], {}).get("status") == "complete"]
+        rows = det.run(spec, ok, spec["twins"], results, out, workers=args.workers,
+                       progress=not args.quiet)
+        det.write(rows, spec["axes"], out / "detection.csv")
+        det.plot(rows, {**spec["detection"], "axes": spec["axes"]}, out / "detection.png")
+        print(f"detection: {len(rows)} conditions of {len(ok)} points; table "
+              f"{out / 'detection.csv'}, plot {out / 'detection.png'}")
     for k in failed:
         print(f"  failed: {k}: {manifest[k].get('message', manifest[k]['status'])}")
     return 1 if failed else 0

@@ -1,0 +1,266 @@
+"""Detection performance of the diagnosis: probability of detection and of false alarm,
+measured by a sweep that declares its truth and its healthy twins.
+
+A sweep file with a ``[detection]`` section (:func:`parse`)::
+
+    [detection]
+    snr_db = [-10.0, 0.0, 10.0]   # white noise added to each record, dB below its
+                                  # healthy twin's power on that channel
+    seeds = 10                    # noise realisations per record, channel and SNR
+    channels = ["carrier_speed", "sensor_top"]   # default: the IAS and every sensor
+    reference = true              # diagnose against a healthy reference record
+
+* **truth**: each point's ``[[faults]]``: the kinds the diagnosis must name present;
+* **healthy twin**: the same point without its faults (same operating point, sensors and
+  record), simulated once per distinct operating point (twins that are the same
+  scenario are one run);
+* **a trial**: a record (a point's or its twin's) on one channel with one noise
+  realisation at one SNR, diagnosed by :func:`epicycle.diagnose.diagnose` (the
+  command's own path: ``--gearbox``, ``--frame`` from the channel, and with
+  ``reference`` the twin under another noise realisation as ``--reference``).  The noise
+  power at a given SNR is set from the twin's power on that channel, so a fault record
+  and its twin get the same noise;
+* **detection** of a point's kind: an entry of that kind (or with it among its
+  ``kinds``) is present; for a searched kind (waviness) the order is right when the
+  entry's ``order`` is the truth's;
+* **false alarm** of a kind: the same on a twin's trial.
+
+``detection.csv`` has one row per condition (the point's axis values, its kind,
+channel, SNR): trials, detections, ``pd`` with its Wilson 95 % interval
+(``scipy.stats.binomtest(...).proportion_ci(method="wilson")``), the twin's trials,
+false alarms, ``pfa`` with its interval, and for a searched kind the share of
+detections with the right order.  ``detection.png``: detection against SNR per kind, one
+panel per channel, with the intervals.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+
+DEFAULTS = {"snr_db": [-10.0, 0.0, 10.0], "seeds": 10, "reference": True}
+KEYS = ("snr_db", "seeds", "channels", "reference")
+
+
+def parse(section, source: str, base_sc) -> dict:
+    """The validated ``[detection]`` section (one-line errors naming the key)."""
+    if not isinstance(section, dict):
+        raise ValueError(f"{source}: [detection] must be a table")
+    bad = sorted(set(section) - set(KEYS))
+    if bad:
+        raise ValueError(f"{source}: detection.{bad[0]}: unknown key (allowed: {list(KEYS)})")
+    d = {**DEFAULTS, **section}
+    snr = d["snr_db"]
+    if not isinstance(snr, list) or not snr or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and -40 <= v <= 200
+            for v in snr) or len(set(snr)) != len(snr):
+        raise ValueError(f"{source}: detection.snr_db = {snr!r} must be a list of distinct "
+                         "numbers in [-40, 200] dB")
+    seeds = d["seeds"]
+    if isinstance(seeds, bool) or not isinstance(seeds, int) or not 1 <= seeds <= 1000:
+        raise ValueError(f"{source}: detection.seeds = {seeds!r} must be an integer in 1..1000")
+    if not isinstance(d["reference"], bool):
+        raise ValueError(f"{source}: detection.reference = {d['reference']!r} must be true or "
+                         "false")
+    known = ["carrier_speed"] + [f"sensor_{s['name']}" for s in base_sc.data.get("sensors", [])]
+    ch = d.get("channels", known)
+    if not isinstance(ch, list) or not ch or not all(isinstance(c, str) for c in ch):
+        raise ValueError(f"{source}: detection.channels = {ch!r} must be a list of channel names")
+    for c in ch:
+        if c not in known:
+            raise ValueError(f"{source}: detection.channels: {c!r} is not recorded by the base "
+                             f"(channels: {known})")
+    if base_sc.data["simulation"].get("noise_snr_db") is not None:
+        raise ValueError(f"{source}: simulation.noise_snr_db = "
+                         f"{base_sc.data['simulation']['noise_snr_db']!r}: a detection sweep "
+                         "adds its own noise (detection.snr_db); the base must be noise-free")
+    return {"snr_db": [float(v) for v in snr], "seeds": seeds, "channels": ch,
+            "reference": d["reference"]}
+
+
+def twin(data: dict) -> dict:
+    """A point's healthy twin: the same scenario without its faults."""
+    import copy
+    out = copy.deepcopy(data)
+    out["faults"] = []
+    out["scenario"] = {**out["scenario"], "name": "healthy_twin",
+                       "description": "healthy twin of a detection sweep point"}
+    return out
+
+
+def wilson(k: int, n: int) -> tuple[float, float]:
+    """Wilson 95 % interval of a proportion ``k / n`` (scipy.stats.binomtest)."""
+    if n == 0:
+        return (math.nan, math.nan)
+    from scipy.stats import binomtest
+    ci = binomtest(int(k), int(n)).proportion_ci(confidence_level=0.95, method="wilson")
+    return (float(ci.low), float(ci.high))
+
+
+def _frame(channel: str) -> str:
+    return "carrier" if channel == "carrier_speed" else "fixed"
+
+
+def trials(record: str, twin_record: str, channel: str, gearbox_toml: str, snrs, seeds: int,
+           reference: bool, workdir: str, tag: str) -> list:
+    """Every trial of one record on one channel: ``[{snr, seed, present: [kinds],
+    orders: {kind: order}}]`` (a Dask task; module docstring)."""
+    from epicycle.diagnose import diagnose
+    from epicycle.simulation.output import read_attrs, read_signal
+    work = Path(workdir)
+    work.mkdir(parents=True, exist_ok=True)
+    gearbox = work / f"{tag}.toml"
+    gearbox.write_text(gearbox_toml)
+    fs = float(read_attrs(Path(record))["fs"])
+    _, x = read_signal(Path(record), channel)
+    _, h = read_signal(Path(twin_record), channel)
+    x, h = x - np.mean(x), h - np.mean(h)
+    power = float(np.mean(h ** 2))
+    out = []
+    for snr in snrs:
+        sigma = math.sqrt(power / 10 ** (snr / 10))
+        for seed in range(seeds):
+            rng = np.random.default_rng([seed, int(round(snr * 100)) + 10_000])
+            xs, hs = work / f"{tag}-x.npy", work / f"{tag}-h.npy"
+            np.save(xs, x + rng.normal(0.0, sigma, x.size))
+            # the reference: the twin under another noise realisation
+            np.save(hs, h + rng.normal(0.0, sigma, h.size))
+            r = diagnose(xs, fs=fs, gearbox=gearbox, frame=_frame(channel),
+                         reference=hs if reference else None)
+            present = sorted({k for e in r["ranking"] if e["present"]
+                              for k in e.get("kinds", [e["kind"]])})
+            orders = {e["kind"]: e["order"] for e in r["ranking"]
+                      if e["present"] and "order" in e}
+            out.append({"snr": snr, "seed": seed, "present": present, "orders": orders})
+    return out
+
+
+def table(points: list, results: dict, spec: dict) -> list:
+    """``detection.csv`` rows from the trials (``results[(record id, channel)]``)."""
+    rows = []
+    for d, sc in points:
+        kinds = sorted({f["kind"] for f in sc.data.get("faults", [])})
+        orders = {f["kind"]: f.get("order") for f in sc.data.get("faults", [])}
+        for ch in spec["channels"]:
+            fault = results.get((d["id"], ch))
+            healthy = results.get((d["twin"], ch))
+            if fault is None or healthy is None:
+                continue
+            for snr in spec["snr_db"]:
+                ft = [t for t in fault if t["snr"] == snr]
+                ht = [t for t in healthy if t["snr"] == snr]
+                for kind in kinds:
+                    det = [t for t in ft if kind in t["present"]]
+                    fa = [t for t in ht if kind in t["present"]]
+                    lo, hi = wilson(len(det), len(ft))
+                    flo, fhi = wilson(len(fa), len(ht))
+                    row = {"id": d["id"], **d["values"], "kind": kind, "channel": ch,
+                           "snr_db": snr, "trials": len(ft), "detected": len(det),
+                           "pd": round(len(det) / len(ft), 4) if ft else "",
+                           "pd_lo": round(lo, 4), "pd_hi": round(hi, 4),
+                           "twin_trials": len(ht), "false_alarms": len(fa),
+                           "pfa": round(len(fa) / len(ht), 4) if ht else "",
+                           "pfa_lo": round(flo, 4), "pfa_hi": round(fhi, 4),
+                           "any_false_alarm": round(sum(bool(t["present"]) for t in ht)
+                                                    / len(ht), 4) if ht else "",
+                           "order_right": ""}
+                    if orders.get(kind) is not None and det:
+                        row["order_right"] = round(sum(t["orders"].get(kind) == orders[kind]
+                                                       for t in det) / len(det), 4)
+                    rows.append(row)
+    return rows
+
+
+COLUMNS = ("kind", "channel", "snr_db", "trials", "detected", "pd", "pd_lo", "pd_hi",
+           "twin_trials", "false_alarms", "pfa", "pfa_lo", "pfa_hi", "any_false_alarm",
+           "order_right")
+
+
+def write(rows: list, axes: list, path: Path) -> Path:
+    cols = ["id", *axes, *COLUMNS]
+    tmp = path.with_name(f".{path.name}.tmp")
+    with tmp.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=cols)
+        w.writeheader()
+        for r in rows:
+            w.writerow({c: r.get(c, "") for c in cols})
+    tmp.replace(path)
+    return path
+
+
+def plot(rows: list, spec: dict, path: Path) -> Path:
+    """Detection against SNR per kind (and the point's other axis values), one panel per
+    channel, Wilson intervals as error bars; the false-alarm rate dashed."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    chans = spec["channels"]
+    fig, axs = plt.subplots(1, len(chans), figsize=(5.2 * len(chans), 4.2), squeeze=False,
+                            sharey=True)
+    for ax, ch in zip(axs[0], chans):
+        mine = [r for r in rows if r["channel"] == ch]
+        groups = {}
+        for r in mine:
+            key = (r["kind"],) + tuple(r[a] for a in spec["axes"] if a in r)
+            groups.setdefault(key, []).append(r)
+        for key, rs in sorted(groups.items(), key=lambda kv: str(kv[0])):
+            rs = sorted(rs, key=lambda r: r["snr_db"])
+            x = [r["snr_db"] for r in rs]
+            y = np.array([r["pd"] for r in rs], float)
+            err = np.array([[r["pd"] - r["pd_lo"] for r in rs], [r["pd_hi"] - r["pd"] for r in rs]])
+            label = key[0] + "".join(f", {v:g}" if isinstance(v, float) else f", {v}"
+                                     for v in key[1:])
+            line = ax.errorbar(x, y, yerr=err, marker="o", capsize=3, label=label)
+            ax.plot(x, [r["pfa"] for r in rs], ls="--", color=line[0].get_color(), alpha=0.6)
+        ax.set_title(ch)
+        ax.set_xlabel("SNR (dB)")
+        ax.set_ylim(-0.05, 1.05)
+        ax.grid(alpha=0.3)
+    axs[0][0].set_ylabel("probability of detection (dashed: of false alarm)")
+    axs[0][-1].legend(fontsize=7, loc="lower right")
+    fig.suptitle("detection against SNR (Wilson 95 % intervals)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def run(spec: dict, points: list, twins: dict, results_dir: Path, out: Path, *,
+        workers: int = 2, progress: bool = True) -> list:
+    """Every trial on a LocalCluster of ``workers`` processes (one task per record and
+    channel); the ``detection.csv`` rows."""
+    from distributed import Client, LocalCluster, as_completed
+    det = spec["detection"]
+    tasks = {}
+    toml = {d["id"]: sc.to_toml() for d, sc in points}
+    for d, _sc in points:
+        for ch in det["channels"]:
+            for rid, tw in ((d["id"], d["twin"]), (d["twin"], d["twin"])):
+                if (rid, ch) in tasks:
+                    continue
+                tasks[(rid, ch)] = (str(results_dir / f"{rid}.h5"),
+                                    str(results_dir / f"{tw}.h5"), ch,
+                                    twins[d["twin"]].to_toml() if rid == d["twin"] else toml[rid])
+    done = {}
+    work = out / "detection-work"
+    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        futures = {client.submit(trials, *args, det["snr_db"], det["seeds"], det["reference"],
+                                 str(work / f"{rid}-{ch}"), f"{rid}-{ch}", pure=False): (rid, ch)
+                   for (rid, ch), args in tasks.items()}
+        bar = None
+        if progress:
+            from tqdm import tqdm
+            bar = tqdm(total=len(futures), desc="detection trials", unit="record")
+        for fut in as_completed(futures):
+            done[futures[fut]] = fut.result()
+            if bar is not None:
+                bar.update(1)
+        if bar is not None:
+            bar.close()
+    import shutil
+    shutil.rmtree(work, ignore_errors=True)   # the noisy copies: one trial's, rewritten each
+    return table(points, done, det)

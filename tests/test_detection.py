@@ -1,0 +1,100 @@
+"""Detection performance (study/detection.py, ``epicycle sweep`` with ``[detection]``):
+the Wilson interval against its closed form, the table's counting on trials whose answer
+is built in, the section's one-line errors, and a tiny sweep end to end."""
+
+from __future__ import annotations
+
+import csv
+import math
+
+import pytest
+
+from epicycle.cli import main
+from epicycle.study import detection as det
+
+
+@pytest.mark.parametrize("k,n", [(0, 10), (3, 10), (9, 10), (10, 10), (47, 120)])
+def test_wilson_interval_is_the_closed_form(k, n):
+    """Wilson (1927): (p + z^2/2n -/+ z sqrt(p(1-p)/n + z^2/4n^2)) / (1 + z^2/n)."""
+    z = 1.959963984540054
+    p = k / n
+    mid = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    lo, hi = det.wilson(k, n)
+    assert lo == pytest.approx(max(0.0, mid - half), abs=1e-9)
+    assert hi == pytest.approx(min(1.0, mid + half), abs=1e-9)
+
+
+class _Sc:
+    def __init__(self, faults):
+        self.data = {"faults": faults}
+
+
+def test_table_counts_detections_false_alarms_and_orders():
+    """Built-in answer: 7 of 10 fault trials name the kind (5 with the right order), 1 of
+    10 twin trials names it; another kind present on the twin is an alarm of 'any' only."""
+    fault = [{"kind": "outer_waviness", "order": 14}]
+    pts = [({"id": "p0", "twin": "h0", "values": {"x": 1.0}}, _Sc(fault))]
+    f_trials = ([{"snr": 0.0, "present": ["outer_waviness"], "orders": {"outer_waviness": 14}}] * 5
+                + [{"snr": 0.0, "present": ["outer_waviness"], "orders": {"outer_waviness": 9}}] * 2
+                + [{"snr": 0.0, "present": [], "orders": {}}] * 3)
+    h_trials = ([{"snr": 0.0, "present": ["outer_waviness"], "orders": {}}]
+                + [{"snr": 0.0, "present": ["ball_spall"], "orders": {}}] * 2
+                + [{"snr": 0.0, "present": [], "orders": {}}] * 7)
+    rows = det.table(pts, {("p0", "carrier_speed"): f_trials, ("h0", "carrier_speed"): h_trials},
+                     {"channels": ["carrier_speed"], "snr_db": [0.0]})
+    (r,) = rows
+    assert (r["trials"], r["detected"], r["pd"]) == (10, 7, 0.7)
+    assert (r["twin_trials"], r["false_alarms"], r["pfa"]) == (10, 1, 0.1)
+    assert r["any_false_alarm"] == 0.3 and r["order_right"] == pytest.approx(5 / 7, abs=1e-4)
+    assert r["pd_lo"] < 0.7 < r["pd_hi"] and r["pfa_lo"] < 0.1 < r["pfa_hi"]
+
+
+SWEEP = '''
+[sweep]
+name = "tiny"
+base = "{base}"
+[axes]
+"faults[0]" = [{{kind = "outer_spall", planet = 1, depth = 1.0e-5, width = 0.05, taper = 0.5}}]
+"simulation.duration" = [1.0]
+[detection]
+{detection}
+'''
+
+
+@pytest.mark.parametrize("detection,match", [
+    ("snr_db = []", "detection.snr_db"),
+    ("snr_db = [0.0, 0.0]", "detection.snr_db"),
+    ("seeds = 0", "detection.seeds"),
+    ('channels = ["sensor_bottom"]', "not recorded by the base"),
+    ("colour = 1", "detection.colour: unknown key"),
+])
+def test_bad_detection_sections_are_refused_in_one_line(tmp_path, capsys, detection, match):
+    from conftest import ROOT
+    f = tmp_path / "s.toml"
+    f.write_text(SWEEP.format(base=ROOT / "scenarios" / "detection_base.toml",
+                              detection=detection))
+    rc = main(["sweep", str(f), "-o", str(tmp_path / "out")])
+    err = capsys.readouterr().err.strip()
+    assert rc != 0 and match in err and "\n" not in err, err
+
+
+@pytest.mark.slow
+def test_a_detection_sweep_end_to_end(tmp_path, capsys):
+    """One outer spall point and its healthy twin, 1 s, one SNR, 2 noise realisations on
+    the IAS: detection.csv has the condition with its counts and intervals, the plot is
+    written, the twin was simulated once."""
+    from conftest import ROOT
+    f = tmp_path / "s.toml"
+    f.write_text(SWEEP.format(base=ROOT / "scenarios" / "detection_base.toml",
+                              detection='snr_db = [10.0]\nseeds = 2\nchannels = ["carrier_speed"]'))
+    out = tmp_path / "out"
+    assert main(["sweep", str(f), "-o", str(out), "--quiet"]) == 0
+    rows = list(csv.DictReader((out / "detection.csv").open()))
+    assert [(r["kind"], r["channel"], r["trials"], r["twin_trials"]) for r in rows] == \
+        [("outer_spall", "carrier_speed", "2", "2")]
+    r = rows[0]
+    assert 0 <= float(r["pd_lo"]) <= float(r["pd"]) <= float(r["pd_hi"]) <= 1
+    assert (out / "detection.png").stat().st_size > 10_000
+    assert len(list((out / "results").glob("h-*.h5"))) == 1
+    assert not (out / "detection-work").exists()
