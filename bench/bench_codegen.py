@@ -153,7 +153,7 @@ def main():
         err_jac = rel(j_llvm(xa), m.jac_values(0.1, y, p))
         report.append(("LLVM vs generated, max |difference| / max |value| (rhs, jac)",
                        f"{err_rhs:.1e}, {err_jac:.1e}"))
-        if max(err_rhs, err_jac) > 1e-9:
+        if not max(err_rhs, err_jac) <= 1e-9:   # NaN included: a peer computing NaN fails
             raise AssertionError(f"the LLVM peer computes other numbers ({err_rhs}, {err_jac})")
         t_llvm_rhs = _best(lambda: f_llvm(xa), 20000)
         t_llvm_jac = _best(lambda: j_llvm(xa), 5000)
