@@ -29,8 +29,9 @@ A sweep file with a ``[detection]`` section (:func:`parse`)::
 channel, SNR): trials, detections, ``pd`` with its Wilson 95 % interval
 (``scipy.stats.binomtest(...).proportion_ci(method="wilson")``), the twin's trials,
 false alarms, ``pfa`` with its interval, and for a searched kind the share of
-detections with the right order.  ``detection.png``: detection against SNR per kind, one
-panel per channel, with the intervals.
+detections with the right order.  ``detection.png``: detection against SNR per kind (pooled over the
+operating points), one panel per channel, with the intervals.  ``python -m
+epicycle.study.detection DETECTION.csv`` draws it again from a table.
 """
 
 from __future__ import annotations
@@ -191,41 +192,69 @@ def write(rows: list, axes: list, path: Path) -> Path:
     return path
 
 
-def plot(rows: list, spec: dict, path: Path) -> Path:
-    """Detection against SNR per kind (and the point's other axis values), one panel per
-    channel, Wilson intervals as error bars; the false-alarm rate dashed."""
+def _fault_label(kind: str, value: str, same_kind: list) -> str:
+    """A short legend label: the kind and the keys of its table that differ among the
+    tables of that kind in the sweep (``tooth_crack gear=sun stiffness_loss=0.3``)."""
+    def parse(v):
+        return dict(x.split("=", 1) for x in str(v).split() if "=" in x)
+    mine, others = parse(value), [parse(v) for v in same_kind]
+    keys = [k for k in mine if k != "kind" and len({o.get(k) for o in others}) > 1]
+    return " ".join([kind] + [f"{k}={mine[k]}" for k in keys])
+
+
+def plot(rows: list, channels: list, path: Path, fault_axis: str | None = None) -> Path:
+    """Detection against SNR per kind and channel (one panel each), pooled over the
+    sweep's other axes (the operating points): the pooled trials' detection with its
+    Wilson 95 % interval, the false-alarm rate of that kind on the twins dashed.  With a
+    whole-table fault axis, each of its tables of a kind is one line (its severity)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    chans = spec["channels"]
-    fig, axs = plt.subplots(1, len(chans), figsize=(5.2 * len(chans), 4.2), squeeze=False,
+    fig, axs = plt.subplots(1, len(channels), figsize=(5.4 * len(channels), 4.6), squeeze=False,
                             sharey=True)
-    for ax, ch in zip(axs[0], chans):
-        mine = [r for r in rows if r["channel"] == ch]
+    by_kind = {}
+    for r in rows:
+        by_kind.setdefault(r["kind"], set()).add(r.get(fault_axis, "") if fault_axis else "")
+    for ax, ch in zip(axs[0], channels):
         groups = {}
-        for r in mine:
-            key = (r["kind"],) + tuple(r[a] for a in spec["axes"] if a in r)
-            groups.setdefault(key, []).append(r)
-        for key, rs in sorted(groups.items(), key=lambda kv: str(kv[0])):
-            rs = sorted(rs, key=lambda r: r["snr_db"])
-            x = [r["snr_db"] for r in rs]
-            y = np.array([r["pd"] for r in rs], float)
-            err = np.array([[r["pd"] - r["pd_lo"] for r in rs], [r["pd_hi"] - r["pd"] for r in rs]])
-            label = key[0] + "".join(f", {v:g}" if isinstance(v, float) else f", {v}"
-                                     for v in key[1:])
-            line = ax.errorbar(x, y, yerr=err, marker="o", capsize=3, label=label)
-            ax.plot(x, [r["pfa"] for r in rs], ls="--", color=line[0].get_color(), alpha=0.6)
+        for r in rows:
+            if r["channel"] != ch:
+                continue
+            val = r.get(fault_axis, "") if fault_axis else ""
+            key = (r["kind"], val)
+            g = groups.setdefault(key, {}).setdefault(float(r["snr_db"]), [0, 0, 0, 0])
+            g[0] += int(r["trials"])
+            g[1] += int(r["detected"])
+            g[2] += int(r["twin_trials"])
+            g[3] += int(r["false_alarms"])
+        for (kind, val), by_snr in sorted(groups.items()):
+            x = sorted(by_snr)
+            pd = np.array([by_snr[s][1] / by_snr[s][0] for s in x])
+            ci = np.array([wilson(by_snr[s][1], by_snr[s][0]) for s in x])
+            pfa = [by_snr[s][3] / by_snr[s][2] if by_snr[s][2] else np.nan for s in x]
+            label = _fault_label(kind, val, sorted(by_kind[kind])) if fault_axis else kind
+            line = ax.errorbar(x, pd, yerr=[pd - ci[:, 0], ci[:, 1] - pd], marker="o",
+                               capsize=3, label=label)
+            ax.plot(x, pfa, ls="--", color=line[0].get_color(), alpha=0.5)
         ax.set_title(ch)
         ax.set_xlabel("SNR (dB)")
         ax.set_ylim(-0.05, 1.05)
         ax.grid(alpha=0.3)
     axs[0][0].set_ylabel("probability of detection (dashed: of false alarm)")
-    axs[0][-1].legend(fontsize=7, loc="lower right")
-    fig.suptitle("detection against SNR (Wilson 95 % intervals)")
-    fig.tight_layout()
+    handles, labels = axs[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=7, frameon=False)
+    fig.suptitle("detection against SNR, pooled over the operating points "
+                 "(Wilson 95 % intervals)")
+    fig.tight_layout(rect=(0, 0.03 + 0.03 * math.ceil(len(labels) / 3), 1, 1))
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def read(path: Path) -> list:
+    """The rows of a ``detection.csv``."""
+    with Path(path).open() as fh:
+        return list(csv.DictReader(fh))
 
 
 def run(spec: dict, points: list, twins: dict, results_dir: Path, out: Path, *,
@@ -264,3 +293,12 @@ def run(spec: dict, points: list, twins: dict, results_dir: Path, out: Path, *,
     import shutil
     shutil.rmtree(work, ignore_errors=True)   # the noisy copies: one trial's, rewritten each
     return table(points, done, det)
+
+
+if __name__ == "__main__":
+    import sys
+    src = Path(sys.argv[1])
+    rows = read(src)
+    chans = list(dict.fromkeys(r["channel"] for r in rows))
+    axis = next((k for k in (rows[0] if rows else {}) if k.startswith("faults[")), None)
+    print(plot(rows, chans, src.with_suffix(".png"), axis))

@@ -376,7 +376,10 @@ def cmd_sweep(args) -> int:
         rows = det.run(spec, ok, spec["twins"], results, out, workers=args.workers,
                        progress=not args.quiet)
         det.write(rows, spec["axes"], out / "detection.csv")
-        det.plot(rows, {**spec["detection"], "axes": spec["axes"]}, out / "detection.png")
+        det.plot(det.read(out / "detection.csv"), spec["detection"]["channels"],
+                 out / "detection.png",
+                 next((a for a in spec["axes"] if a.startswith("faults[") and "." not in a),
+                      None))
         print(f"detection: {len(rows)} conditions of {len(ok)} points; table "
               f"{out / 'detection.csv'}, plot {out / 'detection.png'}")
     for k in failed:
