@@ -37,21 +37,6 @@ def _best(fn, number, repeat=5):
     return min(timeit.repeat(fn, number=number, repeat=repeat)) / number
 
 
-def _closed_form(expr):
-    """Named functions -> symengine-compilable closed forms (for the LLVM peer)."""
-    from epicycle.model.symbols import Hertz15, Hertz15D, Spall, SpallD
-
-    def pos(d):
-        return (d + sp.Abs(d)) / 2
-
-    from bench_peers import spall_closed_form as spall
-
-    return expr.replace(Hertz15, lambda d: pos(d) ** sp.Rational(3, 2)) \
-        .replace(Hertz15D, lambda d: sp.sqrt(pos(d))) \
-        .replace(Spall, lambda u, w, tap: spall(u, w, tap)) \
-        .replace(SpallD, lambda u, w, tap: spall(u, w, tap, True))
-
-
 def main():
     from epicycle.codegen.variants import ALL_FAULTS, get_variant
     from epicycle.model import ModelOptions, build
@@ -136,8 +121,12 @@ def main():
         t_np_jac = _best(lambda: j_np(*x), 10, 3)
         # symengine LLVM Lambdify: the best peer available here
         t0 = time.perf_counter()
-        rhs_cf = [se.sympify(_closed_form(e)) for e in d.rhs]
-        jac_cf = [se.sympify(_closed_form(d.jacobian[k])) for k in keys]
+        # the peers' one closed form (bench/bench_peers.py): the Hertz law as a Piecewise,
+        # since ((d + |d|)/2)**1.5 rounds slightly negative for an open contact and the
+        # LLVM backend returns NaN there
+        from bench_peers import closed_form
+        rhs_cf = [closed_form(e) for e in d.rhs]
+        jac_cf = [closed_form(d.jacobian[k]) for k in keys]
         se_args = [se.sympify(a) for a in args]
         # cse=True returns NaN with Piecewise here (symengine 0.15 LLVM backend); measured
         # without it, which is the peer's best working configuration
