@@ -159,6 +159,34 @@ class Scenario:
         return self.data["model"]["planets"]
 
     @property
+    def faults(self) -> tuple:
+        """The ``[[faults]]`` tables (validated, each with its kind's keys)."""
+        return tuple(self.data.get("faults", []))
+
+    @property
+    def sites(self) -> tuple:
+        """Where each fault sits (:class:`~epicycle.model.features.FaultSite`)."""
+        return tuple(features.get(f["kind"]).site(f) for f in self.faults)
+
+    @property
+    def sensors(self) -> tuple:
+        """The ``[[sensors]]`` tables."""
+        return tuple(self.data.get("sensors", []))
+
+    @property
+    def operating(self) -> dict:
+        """The operating point: ``outer_race_speed`` (rad/s, the outer race against the
+        carrier), ``load_torque`` (N m) and the carrier's speed ``carrier_speed``
+        (rad/s), from the frequencies validation derived."""
+        op = self.data["operating"]
+        return {"outer_race_speed": op["outer_race_speed"], "load_torque": op["load_torque"],
+                "carrier_speed": 2 * math.pi * self.frequencies["f_c"]}
+
+    def options(self, variant: str | None = None) -> ModelOptions:
+        """The model options of this scenario (:func:`options`)."""
+        return options(self, variant)
+
+    @property
     def content_hash(self) -> str:
         blob = json.dumps(self.data, sort_keys=True, default=float)
         return hashlib.sha256(blob.encode()).hexdigest()
