@@ -23,13 +23,16 @@ A sweep file with a ``[detection]`` section (:func:`parse`)::
 * **detection** of a point's kind: an entry of that kind (or with it among its
   ``kinds``) is present; for a searched kind (waviness) the order is right when the
   entry's ``order`` is the truth's;
-* **false alarm** of a kind: the same on a twin's trial.
+* **false alarm** of a kind: the same on a twin's trial;
+* **only the truth**: the share of a point's trials in which the present kinds are
+  exactly its own (no other family named beside it).
 
 ``detection.csv`` has one row per condition (the point's axis values, its kind,
 channel, SNR): trials, detections, ``pd`` with its Wilson 95 % interval
 (``scipy.stats.binomtest(...).proportion_ci(method="wilson")``), the twin's trials,
-false alarms, ``pfa`` with its interval, and for a searched kind the share of
-detections with the right order.  ``detection.png``: detection against SNR per kind (pooled over the
+false alarms, ``pfa`` with its interval, ``only_truth``, and for a searched kind the
+share of detections with the right order; ``detection-trials.json`` every trial's
+present kinds and orders.  ``detection.png``: detection against SNR per kind (pooled over the
 operating points), one panel per channel, with the intervals.  ``python -m
 epicycle.study.detection DETECTION.csv`` draws it again from a table.
 """
@@ -155,6 +158,7 @@ def table(points: list, results: dict, spec: dict) -> list:
                 ht = [t for t in healthy if t["snr"] == snr]
                 for kind in kinds:
                     det = [t for t in ft if kind in t["present"]]
+                    exact = [t for t in ft if set(t["present"]) == set(kinds)]
                     fa = [t for t in ht if kind in t["present"]]
                     lo, hi = wilson(len(det), len(ft))
                     flo, fhi = wilson(len(fa), len(ht))
@@ -167,6 +171,7 @@ def table(points: list, results: dict, spec: dict) -> list:
                            "pfa_lo": round(flo, 4), "pfa_hi": round(fhi, 4),
                            "any_false_alarm": round(sum(bool(t["present"]) for t in ht)
                                                     / len(ht), 4) if ht else "",
+                           "only_truth": round(len(exact) / len(ft), 4) if ft else "",
                            "order_right": ""}
                     if orders.get(kind) is not None and det:
                         row["order_right"] = round(sum(t["orders"].get(kind) == orders[kind]
@@ -177,7 +182,7 @@ def table(points: list, results: dict, spec: dict) -> list:
 
 COLUMNS = ("kind", "channel", "snr_db", "trials", "detected", "pd", "pd_lo", "pd_hi",
            "twin_trials", "false_alarms", "pfa", "pfa_lo", "pfa_hi", "any_false_alarm",
-           "order_right")
+           "only_truth", "order_right")
 
 
 def write(rows: list, axes: list, path: Path) -> Path:
@@ -205,8 +210,9 @@ def _fault_label(kind: str, value: str, same_kind: list) -> str:
 def plot(rows: list, channels: list, path: Path, fault_axis: str | None = None) -> Path:
     """Detection against SNR per kind and channel (one panel each), pooled over the
     sweep's other axes (the operating points): the pooled trials' detection with its
-    Wilson 95 % interval, the false-alarm rate of that kind on the twins dashed.  With a
-    whole-table fault axis, each of its tables of a kind is one line (its severity)."""
+    Wilson 95 % interval, the false-alarm rate of that kind on the twins dotted.  One
+    colour per kind; with a whole-table fault axis each of a kind's tables (its
+    severities) is one line style."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -227,20 +233,25 @@ def plot(rows: list, channels: list, path: Path, fault_axis: str | None = None) 
             g[1] += int(r["detected"])
             g[2] += int(r["twin_trials"])
             g[3] += int(r["false_alarms"])
+        kind_list = sorted(by_kind)
+        colours = plt.get_cmap("tab10")
         for (kind, val), by_snr in sorted(groups.items()):
+            colour = colours(kind_list.index(kind) % 10)
+            rank = sorted(by_kind[kind]).index(val) if val in by_kind[kind] else 0
+            style = ("-", "--", "-.", ":")[rank % 4]
             x = sorted(by_snr)
             pd = np.array([by_snr[s][1] / by_snr[s][0] for s in x])
             ci = np.array([wilson(by_snr[s][1], by_snr[s][0]) for s in x])
             pfa = [by_snr[s][3] / by_snr[s][2] if by_snr[s][2] else np.nan for s in x]
             label = _fault_label(kind, val, sorted(by_kind[kind])) if fault_axis else kind
-            line = ax.errorbar(x, pd, yerr=[pd - ci[:, 0], ci[:, 1] - pd], marker="o",
-                               capsize=3, label=label)
-            ax.plot(x, pfa, ls="--", color=line[0].get_color(), alpha=0.5)
+            ax.errorbar(x, pd, yerr=[pd - ci[:, 0], ci[:, 1] - pd], marker="os^v"[rank % 4],
+                        capsize=3, label=label, color=colour, ls=style)
+            ax.plot(x, pfa, ls=":", lw=0.8, color=colour, alpha=0.6)
         ax.set_title(ch)
         ax.set_xlabel("SNR (dB)")
         ax.set_ylim(-0.05, 1.05)
         ax.grid(alpha=0.3)
-    axs[0][0].set_ylabel("probability of detection (dashed: of false alarm)")
+    axs[0][0].set_ylabel("probability of detection (dotted: of false alarm)")
     handles, labels = axs[0][0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=7, frameon=False)
     fig.suptitle("detection against SNR, pooled over the operating points "
@@ -290,8 +301,11 @@ def run(spec: dict, points: list, twins: dict, results_dir: Path, out: Path, *,
                 bar.update(1)
         if bar is not None:
             bar.close()
+    import json
     import shutil
     shutil.rmtree(work, ignore_errors=True)   # the noisy copies: one trial's, rewritten each
+    (out / "detection-trials.json").write_text(json.dumps(
+        [{"record": rid, "channel": ch, "trials": t} for (rid, ch), t in sorted(done.items())]))
     return table(points, done, det)
 
 

@@ -47,6 +47,7 @@ def test_table_counts_detections_false_alarms_and_orders():
     assert (r["trials"], r["detected"], r["pd"]) == (10, 7, 0.7)
     assert (r["twin_trials"], r["false_alarms"], r["pfa"]) == (10, 1, 0.1)
     assert r["any_false_alarm"] == 0.3 and r["order_right"] == pytest.approx(5 / 7, abs=1e-4)
+    assert r["only_truth"] == 0.7
     assert r["pd_lo"] < 0.7 < r["pd_hi"] and r["pfa_lo"] < 0.1 < r["pfa_hi"]
 
 
@@ -98,3 +99,6 @@ def test_a_detection_sweep_end_to_end(tmp_path, capsys):
     assert (out / "detection.png").stat().st_size > 10_000
     assert len(list((out / "results").glob("h-*.h5"))) == 1
     assert not (out / "detection-work").exists()
+    import json
+    trials = json.loads((out / "detection-trials.json").read_text())
+    assert len(trials) == 2 and all(len(t["trials"]) == 2 for t in trials)
