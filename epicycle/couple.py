@@ -1,5 +1,5 @@
 """``epicycle couple COMBINED --single NAME=FILE ... --reference HEALTHY``: the coupling
-measures of any records (docs/lines.md section 9, :mod:`epicycle.dsp.coupling`).
+measures of any records (docs/lines.md section 8, :mod:`epicycle.dsp.coupling`).
 
 The records: a combined-fault record, one record per single fault, and a healthy record
 of the same machine and operating point, each read as ``epicycle diagnose`` reads

@@ -3,7 +3,7 @@ catalogues, coupling measures over realisations, controls and verdicts.
 
 Everything model-specific here is *where lines can be* (the catalogue,
 :mod:`epicycle.lines`); the statistics are :mod:`epicycle.dsp.coupling`'s, which know
-nothing of the model.  Definitions and measured results: docs/lines.md, section 9.
+nothing of the model.  Definitions and measured results: docs/lines.md, section 8.
 
 * **Evidence positions** of a fault (:func:`evidence_positions`): its family's primary
   lines and its combination lines of mixing order <= :data:`MIX_ORDER` (one mesh
@@ -36,7 +36,7 @@ from epicycle.dsp import coupling as dc
 from epicycle.lines import catalogue, fault_signatures
 
 MIX_ORDER = 2
-"""Largest mixing order of the evidence positions (docs/lines.md, section 9)."""
+"""Largest mixing order of the evidence positions (docs/lines.md, section 8)."""
 
 SHIFTS = tuple(round(s * d, 2) for d in np.arange(1.0, 5.0001, 0.05) for s in (1, -1))
 """Offsets of the shifted null catalogues, Hz: +/- 1-5 Hz in 0.05 Hz steps (162)."""
