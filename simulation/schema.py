@@ -14,8 +14,6 @@ the file or its base must give it).  Values and sources: ``scenarios/default.tom
 
 from __future__ import annotations
 
-import math
-
 from epicycle.model.features import REQUIRED, Key
 from epicycle.model.frame import OMEGA_MODES
 from epicycle.model.planetary import OPTION_RANGES
@@ -197,6 +195,3 @@ def defaults(section: str) -> dict:
     return {k.name: k.default for k in SECTIONS[section]
             if k.default is not REQUIRED and k.default is not None}
 
-
-def is_finite_number(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
