@@ -73,9 +73,6 @@ CORE_SOURCES = ("model/__init__.py", "model/planetary.py")
 """Where a variant's derivation starts: every variant depends on these and on what they
 import (:func:`epicycle.sources.closure`), and on the modules of the kinds it carries."""
 
-_SOURCES: dict = {}
-
-
 def variant_sources(options: dict) -> list[str]:
     """The source files a variant's compiled code can depend on (names as in
     :func:`source_files`; a kind's module outside the repository by its absolute path):
@@ -89,13 +86,9 @@ def variant_sources(options: dict) -> list[str]:
     names = sorted({(f[0] if isinstance(f, (list, tuple)) else f["kind"])
                     for f in options.get("faults", [])})
     roots = [_ROOT / n for n in CORE_SOURCES] + features.kind_files(names)
-    stamp = tuple((str(p), p.stat().st_mtime_ns) for p in roots)
-    if stamp not in _SOURCES:
-        _SOURCES.clear()
-        files = list(closure(roots))
-        files += [k for k in source_files() if k.startswith("codegen/")]
-        _SOURCES[stamp] = sorted(set(files))
-    return _SOURCES[stamp]
+    files = list(closure(roots))   # each file's imports memoised on its mtime and size
+    files += [k for k in source_files() if k.startswith("codegen/")]
+    return sorted(set(files))
 
 
 def variant_hash(options: dict, hashes: dict | None = None, cse: bool = True) -> str:

@@ -74,6 +74,14 @@ positions shifted by 1.7 Hz caught 5 of its 16 fault-only lines, with a quarter 
 For measured records whose speed is known less well, widen it (``epicycle couple
 --line-tol``)."""
 
+def check_line_tol(value, name: str = "line_tol_bins") -> float:
+    """The position tolerance's rule, in bins: a number in (0, 1] (beyond one bin the
+    refinement is thrown away and neighbouring positions merge)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value <= 1:
+        raise ValueError(f"{name} {value!r} must be a number of bins in (0, 1]")
+    return float(value)
+
+
 MIN_LINES = 3
 """Fewest unique lines per fault for a measure to rank (below it: not significant)."""
 
@@ -385,7 +393,7 @@ def couple(combined, singles: dict, healthy, positions: dict, *, fs: float,
     if bad:
         raise ValueError(f"measures {bad} unknown; choose from {list(MEASURES)}")
     tol_bins = _checks.integer(tol_bins, "tol_bins", 0)
-    line_tol_bins = _checks.positive(line_tol_bins, "line_tol_bins")
+    line_tol_bins = check_line_tol(line_tol_bins, "line_tol_bins =")
     unique_bins = _checks.integer(unique_bins, "unique_bins", 0)
     n_boot = _checks.integer(n_boot, "n_boot", 10)
     _checks.fraction(alpha, "alpha", 0.0, 1.0, closed_high=False)

@@ -68,10 +68,8 @@ def couple_files(combined, singles: dict, *, reference, channel=None, fs=None, k
     from epicycle.study.analysis import envelope
     from epicycle.study.coupling import evidence_positions, family_name
     kinds = dict(kinds or {})
-    line_tol = dc.LINE_TOL_BINS if line_tol is None else line_tol
-    if isinstance(line_tol, bool) or not isinstance(line_tol, (int, float)) \
-            or not 0 < line_tol <= 1:
-        raise ValueError(f"--line-tol {line_tol!r} must be a number of bins in (0, 1]")
+    line_tol = dc.check_line_tol(dc.LINE_TOL_BINS if line_tol is None else line_tol,
+                                 "--line-tol")   # before any file is read
     if not singles:
         raise ValueError("give at least one --single NAME=FILE")
     if reference is None:

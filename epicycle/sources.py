@@ -81,11 +81,24 @@ def _package_of(path: Path) -> str | None:
     return None
 
 
+_IMPORTS: dict = {}
+"""``(path, mtime_ns, size) -> files`` of this process (as :data:`_DIGESTS`): a file's
+imports are read again only when it changes."""
+
+
 def imported_files(path) -> set:
     """The project's source files a Python file imports (at module level or inside a
     function; relative imports resolved; a name imported from a package counts as its
     submodule when there is one).  Read from the syntax tree: nothing is imported."""
     path = Path(path)
+    st = path.stat()
+    key = (str(path.resolve()), st.st_mtime_ns, st.st_size, str(ROOT))
+    if key not in _IMPORTS:
+        _IMPORTS[key] = _imported_files(path)
+    return set(_IMPORTS[key])
+
+
+def _imported_files(path: Path) -> set:
     pkg = _package_of(path)
     out = set()
     for node in ast.walk(ast.parse(path.read_bytes())):

@@ -244,6 +244,20 @@ def envelope(x, fs: float, pipeline: str = STUDY_PIPELINE):
     return benchmark(x, fs=fs, **steps).envelope
 
 
+def write_table(rows: list, cols: list, path: Path) -> Path:
+    """Write ``rows`` (dicts) as CSV with the columns ``cols`` (a missing value empty),
+    atomically: a reader never sees half a table."""
+    import csv
+    tmp = path.with_name(f".{path.name}.tmp")
+    with tmp.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=cols)
+        w.writeheader()
+        for row in rows:
+            w.writerow({c: row.get(c, "") for c in cols})
+    tmp.replace(path)
+    return path
+
+
 def save_json(path: Path, data) -> Path:
     """Write JSON atomically (temporary file, then rename)."""
     import os

@@ -186,15 +186,8 @@ COLUMNS = ("kind", "channel", "snr_db", "trials", "detected", "pd", "pd_lo", "pd
 
 
 def write(rows: list, axes: list, path: Path) -> Path:
-    cols = ["id", *axes, *COLUMNS]
-    tmp = path.with_name(f".{path.name}.tmp")
-    with tmp.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=cols)
-        w.writeheader()
-        for r in rows:
-            w.writerow({c: r.get(c, "") for c in cols})
-    tmp.replace(path)
-    return path
+    from .analysis import write_table
+    return write_table(rows, ["id", *axes, *COLUMNS], path)
 
 
 def _fault_label(kind: str, value: str, same_kind: list) -> str:

@@ -29,7 +29,6 @@ two (a map).
 from __future__ import annotations
 
 import copy
-import csv
 import itertools
 import math
 import re
@@ -282,14 +281,8 @@ def analyse(spec: dict, points: list, results: Path, manifest: dict, out: Path) 
             *[f"{ln}_db" for ln in LINES],
             *[f"score_{f}" for f in faults], *[f"present_{f}" for f in faults],
             *[f"order_{f}" for f in ordered]]
-    csv_path = out / "sweep.csv"
-    tmp = out / ".sweep.csv.tmp"
-    with tmp.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=cols)
-        w.writeheader()
-        for row in rows:
-            w.writerow({c: row.get(c, "") for c in cols})
-    tmp.replace(csv_path)
+    from .analysis import write_table
+    csv_path = write_table(rows, cols, out / "sweep.csv")
     plot(spec, rows, out / "sweep.png")
     return csv_path
 
