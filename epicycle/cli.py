@@ -175,7 +175,8 @@ def cmd_diagnose(args) -> int:
                    tolerance=args.tolerance, threshold_db=args.threshold_db,
                    line_db=args.line_db, figures=args.figures, gearbox=args.gearbox,
                    teeth=args.teeth, planets=args.planets, input_rpm=args.input_rpm,
-                   carrier_rpm=args.carrier_rpm, frame=args.frame, reference=args.reference)
+                   carrier_rpm=args.carrier_rpm, frame=args.frame, reference=args.reference,
+                   severity=args.severity, calibration_channel=args.calibration_channel)
     if args.json:
         print(json.dumps(out, indent=1))
         return 0
@@ -186,10 +187,23 @@ def cmd_diagnose(args) -> int:
     for r in out["ranking"]:
         print(f"{r['family']:20s} {r['score']:10.1f} {r['frequency_hz']:10.2f} "
               f"{r['expected_hz']:9.2f}  {'yes' if r['present'] else 'no'}: {r['reason']}")
+        if "severity" in r:
+            print(f"{'':20s} severity: {_severity_text(r['severity'])}")
     print(f"present: {', '.join(out['present']) or 'none'}")
     for f in out.get("figures", []):
         print(f"figure: {f}")
     return 0
+
+
+def _severity_text(s: dict) -> str:
+    if s.get("estimate") is None and s.get("interval_95", [None])[0] is None:
+        return s.get("reason", "not estimated")
+    lo, hi = s["interval_95"]
+    if s["estimate"] is None:
+        return f"{s['key']} >= {lo:.3g} {s['unit']} ({s['reason']})"
+    top = f"{hi:.3g}" if hi is not None else "beyond the calibration"
+    return (f"{s['key']} = {s['estimate']:.3g} {s['unit']} (95 %: {lo:.3g} to {top}; assumes "
+            f"{', '.join(f'{k} = {v}' for k, v in s['assumes'].items())})")
 
 
 def _finite(text):
@@ -236,6 +250,14 @@ def _register_diagnose(sub):
     p.add_argument("--line-db", type=_finite, default=None,
                    help=f"a line stands this far above its local median, dB (for 'present'; "
                    f"default {LINE_DB:g}, {REFERENCE_LINE_DB:g} with --reference)")
+    p.add_argument("--severity", action="store_true",
+                   help="planetary with --gearbox: estimate each present fault's size against "
+                   "the gearbox simulated at the record's operating point (calibration runs "
+                   "built on demand and cached; epicycle.severity)")
+    p.add_argument("--calibration-channel", metavar="CHANNEL",
+                   help="with --severity: the simulated signal the record corresponds to "
+                   "(default: the record's channel name, else carrier_speed in the carrier "
+                   "frame, else the scenario's one sensor)")
     p.add_argument("--figures", help="folder for the figures")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_diagnose)

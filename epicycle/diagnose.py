@@ -313,7 +313,8 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
              band="default", med=None, tolerance=0.02, threshold_db=DETECTION_DB,
              line_db=None, figures=None, gearbox=None, teeth=None, planets=None,
              input_rpm=None, carrier_rpm=None, frame=None, reference=None,
-             reference_channel=None):
+             reference_channel=None, severity=False, calibration_channel=None,
+             progress=True):
     """Run the pipeline on a file, score the candidate faults and say which are present.
 
     ``band`` (``"emd"``, ``"kurtogram"``, None) and ``med`` default to
@@ -322,8 +323,11 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
     kind of machine needs: :func:`check_mode`.  A ``reference`` must be another record
     of the same machine at the same operating point, sampling rate and length
     (:func:`check_reference`); the record must resolve the lines it is read at
-    (:func:`epicycle.dsp.peaks.check_resolution`).  Returns a dict (the ``--json``
-    output).
+    (:func:`epicycle.dsp.peaks.check_resolution`).  With ``severity`` (a planetary
+    diagnosis with ``gearbox``), each present entry gains a ``severity`` estimate
+    (:mod:`epicycle.severity`: simulated at the record's operating point on
+    ``calibration_channel``, cached; ``progress`` reports the runs on stderr).  Returns a
+    dict (the ``--json`` output).
     """
     geometry = _check_args(path=path, fs=fs, rpm=rpm, geometry=geometry, tolerance=tolerance,
                            threshold_db=threshold_db, line_db=line_db, planets=planets,
@@ -333,6 +337,12 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
                            planets=planets, rpm=rpm, input_rpm=input_rpm,
                            carrier_rpm=carrier_rpm, frame=frame)
     frame = frame or "carrier"
+    if severity and not (planetary and gearbox is not None):
+        raise ValueError("--severity needs --gearbox SCENARIO.toml: the size is read against "
+                         "that machine simulated at the record's operating point")
+    if calibration_channel is not None and not severity:
+        raise ValueError(f"--calibration-channel {calibration_channel!r} is used only with "
+                         "--severity")
     if line_db is None:
         line_db = REFERENCE_LINE_DB if reference is not None else LINE_DB
     meas = read_signal(path, channel=channel)
@@ -352,6 +362,11 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
         families = {f.name: f for f in diagnosis_families(freqs, n_planets, n_balls, frame=frame,
                                                           sensor_width=width)}
         faults = [f.spec for f in families.values()]
+        if severity:
+            from epicycle.severity import calibration_channel as _channel
+            from epicycle.simulation import scenario as scn
+            gear_sc = scn.load(gearbox)
+            sev_channel = _channel(gear_sc.data, meas.channel, calibration_channel, frame)
         characteristic = {k: freqs[k] for k in ("f_c", "f_o_c", "f_cg_c", "bpfi_c", "bpfo_c",
                                                 "bsf2_c", "f_s_c", "f_mesh")}
         spacing, spacing_name = freqs["f_cg_c"], "f_cg^c, the cage sidebands"
@@ -407,6 +422,9 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
         "timings_s": {k: round(v, 3) for k, v in res.timings.items()},
     }
     out["present"] = list(dict.fromkeys(r["fault"] for r in out["ranking"] if r["present"]))
+    if severity:
+        _severities(out, ranking, families, res, steps, gear_sc, freqs["f_c"], fs,
+                    meas.signal.size, sev_channel, progress)
     if figures:
         from epicycle.dsp.plots import plot_envelope_spectrum, plot_pipeline
         folder = Path(figures)
@@ -420,6 +438,37 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
                                        path=folder / f"{stem}_envelope.png",
                                        unit="squared-envelope amplitude"))]
     return out
+
+
+def _severities(out, ranking, families, res, steps, sc, f_c, fs, n, channel, progress):
+    """Add ``severity`` to every present entry of ``out["ranking"]`` with a kind
+    (:func:`epicycle.severity.estimate`): the record's line power at its confirming lines
+    against calibration runs read through the same pipeline (the linear-prediction
+    filter the diagnosis fitted, the same steps)."""
+    from epicycle.severity import estimate, line_power
+    by_name = {a.fault: a for a in ranking}
+    model = res.lp.model if res.lp is not None else None
+
+    def spectrum(x):
+        lp = (lambda s: model.residual(s)) if model is not None else False
+        r = benchmark(x, fs=fs, lp=lp, **steps)
+        return r.frequencies, r.squared_spectrum
+
+    for row in out["ranking"]:
+        fam = families.get(row["family"])
+        if not row["present"] or fam is None or not fam.kinds:
+            continue
+        a = by_name[row["family"]]
+        rec = [b.peak_hz for b in a.confirming]
+        nominal = [b.centre_hz for b in a.confirming]
+        power, var, _ = line_power(res.frequencies, res.squared_spectrum, rec)
+
+        def feature(x, nominal=nominal):
+            return line_power(*spectrum(x), nominal)
+
+        row["severity"] = estimate(sc, fam, signal_power=power, signal_variance=var,
+                                   lines={"record": rec, "nominal": nominal}, feature=feature,
+                                   fs=fs, n=n, f_c=f_c, channel=channel, progress=progress)
 
 
 def _line_bins(assessment, df, fam=None):

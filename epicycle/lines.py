@@ -576,6 +576,11 @@ class DiagnosisFamily:
     shifts included) up to the diagnosis' ``fmax``: the line set that decides which
     family's evidence another's contains (a spall's every harmonic, not only the ones
     scored)."""
+    values: dict = field(default_factory=dict, compare=False)
+    """The scenario values of ``kinds[0]`` the family was derived at (its gear, its order;
+    amplitude-like keys at a unit value): with a kind's :class:`SeveritySpec
+    <epicycle.model.features.SeveritySpec>` the fault table a severity calibration
+    simulates (:mod:`epicycle.severity`)."""
 
     @property
     def name(self) -> str:
@@ -775,7 +780,7 @@ def _diagnosis_families(fr, n_planets, n_balls, frame, harmonics, sensor_width,
                                           and fault not in old.alternatives else ())
                 merged[key] = DiagnosisFamily(spec2, old.fault, kinds,
                                               orders_[0] if len(orders_) == 1 else None,
-                                              orders_, alt, old.lines_hz)
+                                              orders_, alt, old.lines_hz, old.values)
             else:
                 cat = catalogue(fr, n_balls, [(name, sig)], frame=frame, sensor_width=sensor_width,
                                 healthy=False,
@@ -783,7 +788,8 @@ def _diagnosis_families(fr, n_planets, n_balls, frame, harmonics, sensor_width,
                                               mixing_sidebands=0))
                 merged[key] = DiagnosisFamily(spec, fault, (kname,), order,
                                               (order,) if order is not None else (), (),
-                                              tuple(ln.frequency for ln in cat.family(name)))
+                                              tuple(ln.frequency for ln in cat.family(name)),
+                                              dict(values))
     out = list(merged.values())
     out.append(DiagnosisFamily(FaultSpec("mesh", fr["f_mesh"], fr["bpfi_c"], 2, 2, extra=fixed,
                                          reference=True, slip=False), None, ()))

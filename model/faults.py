@@ -26,7 +26,7 @@ import sympy as sp
 
 from . import features
 from .component import ModelError
-from .features import Context, FeatureError, FeatureKind, Key, register
+from .features import Context, FeatureError, FeatureKind, Key, SeveritySpec, register
 from .symbols import ParamInfo, Spall, check_identifier, param
 
 
@@ -353,6 +353,10 @@ class WavinessKind(BearingKind):
             Key("amp", float, "m", "waviness amplitude Pi_p (eqs. 20-22)", lo=0.0),
             Key("order", float, "1", "number of waviness lobes N", lo=1.0, whole=True),
             Key("phase", float, "rad", "phase alpha_l of every waviness harmonic", default=0.0))
+    severity = SeveritySpec(
+        "amp", (1e-6, 2e-6, 4e-6, 8e-6, 12e-6, 16e-6), {"amp0": 0.0, "phase": 0.0},
+        "the order the diagnosis estimated, no zeroth term (Pi_0 = 0); measured waviness "
+        "amplitudes are 0.1-10 um (waviness_limit)")
 
     def make_term(self, prefix, options, tex_label=""):
         return Waviness(prefix, options.balls, self.location, options.harmonics, tex_label)
@@ -389,6 +393,12 @@ class SpallKind(BearingKind):
             Key("start", float, "rad", "angular position of the leading edge", default=0.0),
             Key("taper", float, "1", "Tukey taper ratio of the depth profile (Liu et al. 2012)",
                 default=0.5, lo=0.0, hi=1.0))
+    severity = SeveritySpec(
+        "depth", (2.5e-6, 5e-6, 7.5e-6, 10e-6, 12.5e-6, 15e-6),
+        {"width": 0.05, "start": 0.0, "taper": 0.5},
+        "a spall 0.05 rad wide (the study's, study/scenarios.py SPALL) with a Tukey taper of "
+        "0.5; past the depth a ball drops into (spall_depth_limit) the response no longer "
+        "grows with depth, only with width")
 
     def check(self, values, ctx):
         super().check(values, ctx)
@@ -433,12 +443,24 @@ class BallWaviness(WavinessKind):
     name, code, location = "ball_waviness", "bw", "ball"
     doc = "waviness (or a size error, Pi_0) of one ball (eq. 22), at both of its contacts"
     keys = WavinessKind.keys + (BALL_KEY,)
+    severity = SeveritySpec("amp", WavinessKind.severity.grid,
+                            {"amp0": 0.0, "phase": 0.0, "ball": 1},
+                            WavinessKind.severity.note + "; on one ball")
 
 
 @register
 class InnerSpall(SpallKind):
     name, code, location = "inner_spall", "is", "inner"
     doc = "localized spall on the inner race (eqs. 23-24)"
+    # the inner race does not turn in the carrier frame: its spall is placed in the load
+    # zone of a planet its meshes push forward (the balls at phi = 3 pi/2 carry the load;
+    # a stationary defect outside it gives no signal), as the study's (study/scenarios.py)
+    severity = SeveritySpec(
+        "depth", SpallKind.severity.grid,
+        {"width": 0.05, "start": 1.5 * math.pi - 0.025, "taper": 0.5},
+        SpallKind.severity.note + "; centred in the load zone (phi = 3 pi/2): a spall "
+        "elsewhere on the fixed inner race gives weaker lines, so the estimate is then a "
+        "lower bound")
 
 
 @register
@@ -452,6 +474,10 @@ class BallSpall(SpallKind):
     name, code, location = "ball_spall", "bs", "ball"
     doc = "localized spall on one ball (eqs. 23-24), meeting both races once per spin"
     keys = SpallKind.keys + (BALL_KEY,)
+    severity = SeveritySpec(
+        "depth", SpallKind.severity.grid, {"width": 0.3, "start": 0.0, "taper": 0.5, "ball": 1},
+        "a spall 0.3 rad of ball rotation wide (1.2 mm, the study's) with a Tukey taper of 0.5 "
+        "on one ball")
 
 
 def bearing_kinds() -> tuple:

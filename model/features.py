@@ -141,6 +141,35 @@ class Key:
             raise FeatureError(self.name, value, self.rule())
 
 
+@dataclass(frozen=True)
+class SeveritySpec:
+    """How a kind's size is estimated from a record (``epicycle diagnose --severity``).
+
+    The diagnosis simulates the record's machine with the fault at each ``grid`` value of
+    ``key`` (the others at ``assumes``, else their defaults) and reads the fault family's
+    line power in each run (:mod:`epicycle.severity`).
+
+    Attributes
+    ----------
+    key : str
+        The key that sizes the fault (a spall's ``depth``, a waviness's ``amp``, a crack's
+        ``stiffness_loss``), in its SI unit.
+    grid : tuple of float
+        The calibration values, increasing; values the scenario's rules refuse (a spall
+        deeper than a ball drops into) are left out and the output says so.
+    assumes : dict
+        Values of the kind's other keys the calibration takes (a spall's width, where an
+        inner-race spall sits); what a measured record's estimate assumes.
+    note : str
+        What the estimate assumes beyond ``assumes``, in words.
+    """
+
+    key: str
+    grid: tuple
+    assumes: dict = field(default_factory=dict)
+    note: str = ""
+
+
 @dataclass(frozen=True, order=True)
 class FaultSite:
     """Where one fault term sits in a model variant (a structural option).
@@ -232,6 +261,14 @@ class FeatureKind:
     doc = ""
     keys: tuple = ()
     """The kind's own :class:`Key` records (``kind`` and ``planet`` are common)."""
+    severity: SeveritySpec | None = None
+    """How its size is estimated from a record (:class:`SeveritySpec`); ``None``: the
+    diagnosis names the kind but gives no size."""
+
+    def severity_spec(self, data: dict) -> SeveritySpec | None:
+        """The :class:`SeveritySpec` for a scenario's sections ``data`` (a kind whose
+        sizing key depends on the model, as a crack's on the mesh model, overrides)."""
+        return self.severity
 
     # --- keys ---------------------------------------------------------------------------
     def key(self, name: str) -> Key:

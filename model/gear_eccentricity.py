@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from .features import FeatureError, Key, register
+from .features import FeatureError, Key, SeveritySpec, register
 from .gear_faults import GEAR_GENERATORS, GearKind, GearLineSignature
 from .symbols import ParamInfo, param
 
@@ -92,6 +92,11 @@ class GearEccentricity(GearKind):
                 "gear's axis", lo=0.0, lo_open=True),
             Key("phase", float, "rad", "direction of the offset in the gear's body (at zero "
                 "rotation)", default=0.0))
+
+    severity = SeveritySpec(
+        "eccentricity", (5e-6, 1e-5, 2e-5, 4e-5, 8e-5), {"phase": 0.0},
+        "grid values beyond the linear mesh's bound (ECCENTRICITY_LIMIT of the module) are "
+        "left out")
 
     def check(self, values, ctx):
         module = ctx.module

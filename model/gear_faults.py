@@ -65,7 +65,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from .features import FeatureError, FeatureKind, Key, register
+from .features import FeatureError, FeatureKind, Key, SeveritySpec, register
 from .symbols import ParamInfo, Spall, Table, param
 
 GEARS = ("sun", "planet", "ring")
@@ -256,6 +256,20 @@ class ToothCrack(GearKind):
                 "is centred on the pitch point when the tooth is there)", default=0.0),
             Key("taper", float, "1", "Tukey taper of the window (0: the rectangle of a "
                 "constant loss; > 0 smooths its edges)", default=0.0, lo=0.0, hi=1.0))
+
+    severity = SeveritySpec(
+        "stiffness_loss", (0.05, 0.1, 0.2, 0.3, 0.4, 0.5), {"taper": 0.0},
+        "the constant-loss form over one tooth's mesh period (the stiffness a crack of "
+        "unknown depth removes)")
+    severity_geometric = SeveritySpec(
+        "depth_ratio", (0.2, 0.4, 0.6, 0.8, 1.0), {"taper": 0.0},
+        "a root crack at 45 deg to the tooth's centreline (the potential-energy form)")
+
+    def severity_spec(self, data):
+        """By depth with the geometric mesh stiffness (``[mesh] stiffness =
+        "geometry"``), else by the constant form's stiffness loss."""
+        geometric = (data.get("mesh") or {}).get("stiffness") == "geometry"
+        return self.severity_geometric if geometric else self.severity
 
     def resolve(self, table, ctx):
         out = super().resolve(table, ctx)

@@ -33,6 +33,17 @@
     potential-energy mesh and a root crack of depth ratio 0.8 (docs/results.md): the
     crack family's share of the IAS difference and what ``diagnose --gearbox`` marks.
 
+``python -m epicycle.study.experiments severity [-o DIR] [--duration S]``
+    The severity estimate (``epicycle diagnose --severity``, :mod:`epicycle.severity`)
+    on records whose size is known: every single kind of the study at a size between the
+    calibration's grid values, on the carrier IAS and the fixed sensor at 0 and +10 dB
+    SNR, 10 noise realisations each, against the healthy twin.  Two readings: the
+    diagnosis's own (the present entry of the true kind: its estimate and whether its 95 %
+    interval holds the truth) and the estimator given the true family (read at the
+    family's catalogue lines whether or not the diagnosis names it), with the same
+    computation on the healthy twin (the size must come out 0) and on records that break
+    an assumption (another spall width, another load).
+
 Each writes ``DIR/<name>.md`` (a Markdown table) and ``DIR/<name>.json``.
 """
 
@@ -427,6 +438,169 @@ def cracks(out: Path, workers: int = 2, record: dict | None = None,
     return rows
 
 
+SEVERITY_CASES = (
+    ("inner spall 7 um", {"kind": "inner_spall", "planet": 1, "depth": 7e-6, "width": 0.05,
+                          "start": 1.5 * np.pi - 0.025, "taper": 0.5}, {}),
+    ("outer spall 7 um", {"kind": "outer_spall", "planet": 1, "depth": 7e-6, "width": 0.05,
+                          "taper": 0.5}, {}),
+    ("ball spall 7 um", {"kind": "ball_spall", "planet": 1, "depth": 7e-6, "width": 0.3,
+                         "taper": 0.5, "ball": 1}, {}),
+    ("inner waviness 6 um, N 14", {"kind": "inner_waviness", "planet": 1, "order": 14,
+                                   "amp0": 0.0, "amp": 6e-6}, {}),
+    ("outer waviness 6 um, N 14", {"kind": "outer_waviness", "planet": 1, "order": 14,
+                                   "amp0": 0.0, "amp": 6e-6}, {}),
+    ("ball waviness 6 um, N 14", {"kind": "ball_waviness", "planet": 1, "order": 14,
+                                  "amp0": 0.0, "amp": 6e-6, "ball": 1}, {}),
+    ("sun crack 0.25", {"kind": "tooth_crack", "gear": "sun", "stiffness_loss": 0.25}, {}),
+    ("planet crack 0.25", {"kind": "tooth_crack", "gear": "planet", "planet": 1,
+                           "stiffness_loss": 0.25}, {}),
+    ("ring crack 0.25", {"kind": "tooth_crack", "gear": "ring", "stiffness_loss": 0.25}, {}),
+    # assumptions broken: a wider spall than the calibration's 0.05 rad; a heavier load
+    ("outer spall 7 um, 0.08 rad wide", {"kind": "outer_spall", "planet": 1, "depth": 7e-6,
+                                         "width": 0.08, "taper": 0.5}, {}),
+    ("outer spall 7 um, load 120 N m", {"kind": "outer_spall", "planet": 1, "depth": 7e-6,
+                                        "width": 0.05, "taper": 0.5},
+     {"operating": {"load_torque": 120.0}}),
+)
+"""``(label, fault table, other sections of the record)`` of ``severity``: sizes between
+the calibration grid's values; the last two break what the calibration assumes."""
+
+
+def _truth_family(families, table):
+    """The diagnosis family of a fault table (its kind, location and order)."""
+    from epicycle.model import features
+    kind = features.get(table["kind"])
+    where = kind.location if kind.target == "bearing" else f"{table['gear']}_tooth"
+    for fam in families.values():
+        if table["kind"] in fam.kinds and fam.fault == where and (
+                "order" not in table or int(table["order"]) in fam.orders):
+            return fam
+    raise ValueError(f"no diagnosis family for {table}")
+
+
+def severity(out: Path, workers: int = 2, duration: float = 8.0, snrs=(0.0, 10.0),
+             seeds: int = 10, cases=SEVERITY_CASES) -> dict:
+    """The severity experiment (module docstring): ``{case: {channel snr: outcome}}``."""
+    import math
+    import zlib
+
+    from epicycle.diagnose import default_steps, diagnose
+    from epicycle.lines import diagnosis_families, sensor_width
+    from epicycle.severity import from_record
+    from epicycle.simulation import scenario as scn
+
+    from .scenarios import LOOP_SENSOR
+    base = {"base": "default", "model": study_model(), "operating": dict(LOOP_OPERATING),
+            "simulation": {"run_in": 0.3, "duration": float(duration), "fs": 20000.0},
+            "sensors": [dict(LOOP_SENSOR)]}
+
+    def scenario(name, faults, over):
+        data = json.loads(json.dumps(base))
+        for sec, vals in over.items():
+            data[sec] = {**data.get(sec, {}), **vals}
+        data["scenario"] = {"name": name}
+        data["faults"] = faults
+        return scn.from_dict(data, f"severity:{name}")
+
+    healthy = scenario("healthy", [], {})
+    scen = [({"id": "healthy", "group": "healthy"}, healthy)]
+    for i, (_, table, over) in enumerate(cases):
+        scen.append(({"id": f"case{i}", "group": "fault"}, scenario(f"case{i}", [table], over)))
+    t0 = time.perf_counter()
+    rdir = out / "severity-results"
+    run_study(scen, rdir, workers=workers, progress=True)
+    t_sim = time.perf_counter() - t0
+    gearbox = out / "severity-gearbox.toml"
+    gearbox.write_text(healthy.to_toml())
+    fr = dict(healthy.frequencies)
+    geo = healthy.geometry
+    rows = {}
+    t1 = time.perf_counter()
+    for i, (label, table, _) in enumerate(cases):
+        kind = table["kind"]
+        key = next(k for k in ("depth", "amp", "stiffness_loss") if k in table)
+        truth = table[key]
+        row = {"label": label, "key": key, "truth": truth}
+        for channel, frame in LOOP_CHANNELS:
+            x, fs = _signal(rdir / f"case{i}.h5", channel)
+            h, _ = _signal(rdir / "healthy.h5", channel)
+            x, h = x - x.mean(), h - h.mean()
+            fams = {f.name: f for f in diagnosis_families(
+                fr, healthy.planets, geo.n_balls, frame=frame,
+                sensor_width=sensor_width(healthy.data))}
+            fam = _truth_family(fams, table)
+            lines = [v for v in fam.lines_hz if v < 1000.0]
+            for snr in snrs:
+                sigma = math.sqrt(float(np.mean(h ** 2)) / 10 ** (snr / 10))
+                cell = {"diagnosed": [], "given": [], "healthy": []}
+                for seed in range(seeds):
+                    rng = np.random.default_rng([seed, zlib.crc32(label.encode()),
+                                                 int(snr * 10) + 1000])
+                    xs = x + rng.normal(0.0, sigma, x.size)
+                    hs = h + rng.normal(0.0, sigma, h.size)
+                    hr = h + rng.normal(0.0, sigma, h.size)   # the reference
+                    work = out / "severity-work"
+                    work.mkdir(parents=True, exist_ok=True)
+                    np.save(work / "x.npy", xs)
+                    np.save(work / "r.npy", hr)
+                    r = diagnose(work / "x.npy", fs=fs, gearbox=gearbox, frame=frame,
+                                 reference=work / "r.npy", severity=True,
+                                 calibration_channel=channel, progress=False)
+                    hit = next((e for e in r["ranking"] if e["present"] and kind in
+                                e.get("kinds", [e["kind"]])), None)
+                    s = hit.get("severity") if hit else None
+                    cell["diagnosed"].append(None if s is None else
+                                             {"estimate": s.get("estimate"),
+                                              "interval": s.get("interval_95"),
+                                              "order": hit.get("order")})
+                    for name, sig in (("given", xs), ("healthy", hs)):
+                        e = from_record(sig, fs=fs, sc=healthy, family=fam, lines_hz=lines,
+                                        steps=default_steps(True), reference=hr,
+                                        channel=channel, progress=False)
+                        cell[name].append({"estimate": e.get("estimate"),
+                                           "interval": e.get("interval_95")})
+                row[f"{channel} {snr:g} dB"] = cell
+        rows[label] = row
+    t_diag = time.perf_counter() - t1
+
+    def covers(o, v):
+        lo, hi = o["interval"]
+        return lo is not None and lo <= v and (hi is None or v <= hi)
+
+    def summary(trials, truth):
+        got = [t for t in trials if t is not None and t["interval"][0] is not None]
+        est = [t["estimate"] for t in got if t["estimate"] is not None]
+        if not got:
+            return "-"
+        med = f"{np.median(est) / truth:.2f}" if est else ">top"
+        return (f"{med} ({sum(covers(t, truth) for t in got)}/{len(got)})")
+
+    heads = [f"{c} {snr:g} dB" for c, _ in LOOP_CHANNELS for snr in snrs]
+    md = ["# Severity against known sizes", "",
+          f"`python -m epicycle.study.experiments severity --duration {duration:g}`: each "
+          f"fault at {LOOP_OPERATING['outer_race_speed']:g} rad/s, "
+          f"{LOOP_OPERATING['load_torque']:g} N m (the gearbox file's; the last two records "
+          f"break an assumption), {duration:g} s at 20 kHz, {seeds} noise realisations per "
+          "cell, against the healthy twin under other noise.  A cell: the median estimate "
+          "over the truth (the trials in which one was made) and in how many of them the "
+          "95 % interval holds the truth.  *diagnosed*: the present entry of the true kind "
+          "(`diagnose --severity`; `-`: never present); *given*: the estimator at the true "
+          "family's catalogue lines below 1 kHz; *healthy*: the same on the healthy twin "
+          "(the truth is 0: the share of intervals from 0).  Simulation "
+          f"{t_sim:.0f} s, calibration and estimates {t_diag:.0f} s.", "",
+          "| fault | reading | " + " | ".join(heads) + " |", "|---|---|" + "---|" * len(heads)]
+    for r in rows.values():
+        for name in ("diagnosed", "given"):
+            md.append(f"| {r['label']} | {name} | "
+                      + " | ".join(summary(r[h][name], r["truth"]) for h in heads) + " |")
+        md.append(f"| {r['label']} | healthy | " + " | ".join(
+            f"{sum(t['interval'][0] == 0.0 for t in r[h]['healthy'])}/"
+            f"{len(r[h]['healthy'])}" for h in heads) + " |")
+    md.append("")
+    _write(out, "severity", md, rows)
+    return rows
+
+
 def _signal(path, channel):
     import h5py
     with h5py.File(path) as fh:
@@ -445,7 +619,9 @@ def main(argv=None) -> int:
                                  description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("experiment", choices=["regulation", "omega", "diagnosis", "shifts",
-                                           "cracks"])
+                                           "cracks", "severity"])
+    ap.add_argument("--duration", type=float, default=8.0,
+                    help="severity: record length, s")
     ap.add_argument("--results", help="shifts: a study's results/ folder to read")
     ap.add_argument("-o", "--output", default="experiments", help="output folder")
     ap.add_argument("--workers", type=int, default=2)
@@ -468,6 +644,13 @@ def main(argv=None) -> int:
         return 0
     if args.experiment == "cracks":
         cracks(out, workers=args.workers)
+        return 0
+    if args.experiment == "severity":
+        if not 1.0 <= args.duration <= 60.0:
+            print(f"experiments: error: --duration {args.duration!r} must be in [1, 60] s",
+                  file=sys.stderr)
+            return 2
+        severity(out, workers=args.workers, duration=args.duration)
         return 0
     if args.experiment == "shifts":
         shifts(out, workers=args.workers, results=Path(args.results) if args.results else None)

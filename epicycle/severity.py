@@ -1,0 +1,402 @@
+"""The size of a present fault, from its line power against the simulator at the
+record's operating point (``epicycle diagnose --severity``, issue 22 item 3).
+
+The method, for one present family of a planetary diagnosis with ``--gearbox``:
+
+1. **The feature**: the family's *line power* in the diagnosis's own squared envelope
+   spectrum, at its confirming lines: for each line the power of the bins within
+   :data:`LINE_BINS` of it less the noise power under them (the median of the bins
+   within :data:`BACKGROUND_BINS` of it, the lines' own :data:`GUARD_BINS` left out,
+   over the expected median of as many unit exponentials, :func:`expected_median`: the
+   power of a spectrum bin of noise is exponentially distributed), summed over the
+   lines.  Subtracting the
+   noise mean makes the sum an unbiased estimate of the lines' power under additive noise
+   (the squared envelope's signal-noise cross terms have no mean at a line); its
+   variance is ``sum(2 a_i^2 s_i^2 + s_i^4)`` per bin (line power ``a_i^2``, noise power
+   ``s_i^2``: a line plus complex Gaussian noise), times :data:`NOISE_CORRELATION` for
+   the neighbouring bins of a line.
+2. **The calibration curve**: the record's machine (the ``--gearbox`` scenario, run at
+   the record's carrier speed, sampling rate and length, noise-free) simulated without
+   the fault and with it at each value of the kind's :class:`SeveritySpec
+   <epicycle.model.features.SeveritySpec>` grid, the kind's other keys at the spec's
+   ``assumes`` (a spall's width, where an inner-race spall sits) and the family's own
+   values (its gear, its estimated order); each run through the *same* pipeline as the
+   record (the linear-prediction filter the diagnosis fitted, on the reference or on the
+   record, applied unchanged; the same steps) and its line power read at the same lines.
+   The runs are cached (:func:`calibration_dir`, one HDF5 result per run, keyed by the
+   run's scenario and the compiled variant's source key): built on the first call, read
+   afterwards.
+3. **The estimate**: the record's line power on the curve (:func:`invert`: monotone
+   cubic in the logs of size and power), its 95 %
+   interval the curve's values at the line power +/- 1.96 of its standard deviation.
+   Below the healthy machine's line power the estimate is 0; above the curve's largest
+   size it is only a lower bound (``estimate`` None, ``interval_95[1]`` None).
+
+What the estimate assumes (said in its ``assumes`` and ``note``): the scenario's machine,
+load and sensor; the kind's assumed values (``SeveritySpec.assumes``); the family's order
+and gear.  Only the noise enters the interval; the model's own error (a measured
+machine's damping, transfer path and load) does not, so on a measured record the
+interval is a lower bound of the uncertainty.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import math
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+
+BACKGROUND_BINS = 25
+"""Half-width (bins) of the window in which a line's noise power is read."""
+GUARD_BINS = 2
+"""Bins on each side of a line left out of every line's noise window."""
+LINE_BINS = 1
+"""Bins on each side of a line's nearest bin summed into its power."""
+NOISE_CORRELATION = 1.5
+"""Variance factor of a sum of ``2 LINE_BINS + 1`` neighbouring bins of a Hann-windowed
+spectrum over independent bins: power correlation 1/4 at one bin, 1/36 at two (the
+squared correlation of the window's spectral kernel), ``(3 + 4/4 + 2/36) / 3``."""
+Z95 = 1.959963984540054
+"""The two-sided 95 % point of the normal distribution."""
+FORMAT = 1
+"""Version of the cached calibration runs (part of their key)."""
+
+
+def calibration_dir() -> Path:
+    """Where calibration runs are cached: ``calibration/`` in the compiled variants' folder
+    (:func:`epicycle.codegen.paths.generated_dir`, ``$EPICYCLE_GENERATED_DIR``)."""
+    from epicycle.codegen.paths import generated_dir
+    return generated_dir() / "calibration"
+
+
+# --- the feature ------------------------------------------------------------------------
+
+def expected_median(m: int) -> float:
+    """The expected sample median of ``m`` independent unit exponentials (the order
+    statistics' means, ``E X_(k) = sum_{i=m-k+1}^{m} 1/i``): what a spectrum's median over
+    ``m`` noise bins is of their mean power (``ln 2`` as ``m`` grows; 1.6 % above it at
+    ``m = 46``, which dividing by ``ln 2`` would leave as a bias)."""
+    def order_mean(k):
+        return float(sum(1.0 / i for i in range(m - k + 1, m + 1)))
+    if m % 2:
+        return order_mean((m + 1) // 2)
+    return 0.5 * (order_mean(m // 2) + order_mean(m // 2 + 1))
+
+
+def line_power(f, spectrum, lines_hz) -> tuple[float, float, int]:
+    """``(power, variance, lines)``: the lines' power above the noise (module docstring,
+    step 1) in an amplitude spectrum ``spectrum`` at frequencies ``f`` (Hz, uniform): for
+    each of ``lines_hz`` the bins within :data:`LINE_BINS` of its nearest bin (a line off
+    a bin's centre spreads over its neighbours: the window's scalloping is summed back
+    in; each bin counted once; lines outside ``(0, f[-1])`` left out)."""
+    f = np.asarray(f, dtype=float)
+    p = np.asarray(spectrum, dtype=float) ** 2
+    df = f[1] - f[0]
+    n = p.size
+    centres = sorted({int(round(h / df)) for h in lines_hz if 0 < h < f[-1]})
+    centres = [b for b in centres if LINE_BINS < b < n - LINE_BINS]
+    guard = np.zeros(n, dtype=bool)
+    for b in centres:
+        guard[max(0, b - GUARD_BINS):b + GUARD_BINS + 1] = True
+    taken = set()
+    total = var = 0.0
+    for b in centres:
+        own = [k for k in range(b - LINE_BINS, b + LINE_BINS + 1) if k not in taken]
+        if not own:
+            continue
+        taken.update(own)
+        lo, hi = max(1, b - BACKGROUND_BINS), min(n, b + BACKGROUND_BINS + 1)
+        window = p[lo:hi][~guard[lo:hi]]
+        if window.size < 5:   # crowded by lines: the wider window's bins off the lines
+            lo, hi = max(1, b - 4 * BACKGROUND_BINS), min(n, b + 4 * BACKGROUND_BINS + 1)
+            window = p[lo:hi][~guard[lo:hi]]
+            if window.size < 5:
+                window = p[lo:hi]
+        noise = float(np.median(window)) / expected_median(window.size)
+        excess = float(p[own].sum()) - len(own) * noise
+        total += excess
+        # a line plus complex Gaussian noise, per bin; neighbouring bins of a Hann
+        # spectrum are correlated (power correlation 1/4 at one bin): NOISE_CORRELATION
+        var += NOISE_CORRELATION * (2.0 * max(excess, 0.0) * noise + len(own) * noise ** 2)
+    return total, var, len(centres)
+
+
+# --- the calibration --------------------------------------------------------------------
+
+def calibration_table(kind, spec, values: dict, size: float) -> dict:
+    """The ``[[faults]]`` table a calibration run simulates: the family's structural part
+    and order (``values``), the spec's ``assumes``, ``spec.key = size``; planet 1 for a
+    fault on a planet."""
+    keys = {k.name: k for k in kind.keys}
+    table = {"kind": kind.name}
+    sk = kind.structural_key()
+    if sk is not None and sk.name in values:
+        table[sk.name] = values[sk.name]
+    if "order" in values and "order" in keys:
+        table["order"] = float(values["order"])
+    table.update(spec.assumes)
+    table[spec.key] = float(size)
+    part = table.get(sk.name) if sk is not None else None
+    if kind.target == "bearing" or part == "planet":
+        table["planet"] = 1
+    missing = [k for k, key in keys.items() if key.required and k not in table]
+    if missing:
+        raise ValueError(f"fault kind {kind.name!r}: its severity spec gives no value for the "
+                         f"required key {missing[0]!r} (SeveritySpec.assumes)")
+    return table
+
+
+def calibration_data(sc, table: dict | None, *, fs: float, n: int, f_c: float) -> dict:
+    """The scenario sections of one calibration run: the gearbox ``sc`` at carrier speed
+    ``f_c`` (Hz; the outer race's speed scaled to it), recording ``n`` samples at ``fs``
+    noise-free, with the one fault ``table`` (or none)."""
+    data = copy.deepcopy(sc.data)
+    data.pop("base", None)
+    f_sc = sc.frequencies["f_c"]
+    op = data["operating"]
+    op["outer_race_speed"] = float(op["outer_race_speed"]) * f_c / f_sc
+    sim = data["simulation"]
+    sim.update(duration=n / fs, fs=float(fs))
+    sim.pop("noise_snr_db", None)   # noise-free: the record's noise is in its line power's spread
+    data["faults"] = [] if table is None else [dict(table)]
+    data["scenario"] = {"name": "severity_calibration",
+                        "description": "severity calibration run (epicycle.severity)"}
+    return data
+
+
+def _key(data: dict, variant_key: str) -> str:
+    text = json.dumps({"format": FORMAT, "data": data, "variant": variant_key},
+                      sort_keys=True, default=repr)
+    return hashlib.sha256(text.encode()).hexdigest()[:24]
+
+
+def _run(data: dict, source: str, progress) -> Path:
+    """The cached result file of a calibration run (simulated when missing)."""
+    from epicycle.codegen.variants import variant_name
+    from epicycle.simulation import scenario as scn
+    from epicycle.simulation.run import simulate
+    sc = scn.from_dict(data, source)
+    _, vkey = variant_name(scn.options(sc))
+    folder = calibration_dir()
+    path = folder / f"{_key(data, vkey)}.h5"
+    if path.exists():
+        return path
+    folder.mkdir(parents=True, exist_ok=True)
+    tmp = folder / f".{path.stem}.{os.getpid()}.tmp.h5"
+    tmp.unlink(missing_ok=True)
+    try:
+        simulate(sc, tmp, progress=False)
+        os.replace(tmp, path)   # atomic: a reader never sees half a file
+    finally:
+        tmp.unlink(missing_ok=True)
+    return path
+
+
+def _grid(kind, spec, sc, values, fs, n, f_c):
+    """``[(size, data)]`` of the grid values the scenario's rules take, and ``[(size,
+    reason)]`` of those they refuse."""
+    from epicycle.simulation import scenario as scn
+    ok, refused = [], []
+    for s in spec.grid:
+        data = calibration_data(sc, calibration_table(kind, spec, values, s), fs=fs, n=n,
+                                f_c=f_c)
+        try:
+            scn.validate(copy.deepcopy(data), "severity calibration")
+        except ValueError as exc:
+            refused.append((s, " ".join(str(exc).split(": ")[1:]) or str(exc)))
+            continue
+        ok.append((s, data))
+    return ok, refused
+
+
+def estimate(sc, family, *, signal_power: float, signal_variance: float, lines: dict,
+             feature, fs: float, n: int, f_c: float, channel: str,
+             progress: bool = True) -> dict:
+    """The severity entry of one present family (module docstring).
+
+    Parameters
+    ----------
+    sc : epicycle.simulation.scenario.Scenario
+        The record's gearbox.
+    family : epicycle.lines.DiagnosisFamily
+    signal_power, signal_variance : float
+        The record's line power and its variance (:func:`line_power`).
+    lines : dict
+        ``{"record": [Hz], "nominal": [Hz]}``: the lines in the record (their peaks) and
+        where the calibration reads them (the catalogue's positions at ``f_c``).
+    feature : callable
+        ``feature(x) -> (power, variance, lines)`` of a calibration signal (the record's
+        pipeline with its fitted filter).
+    fs, n, f_c, channel
+        The record's sampling rate (Hz), length, carrier speed (Hz) and the simulated
+        channel it corresponds to.
+    """
+    from epicycle.model import features
+    kind = features.get(family.kinds[0])
+    spec = kind.severity_spec(sc.data)
+    if spec is None:
+        return {"key": None, "reason": f"fault kind {kind.name!r} declares no severity "
+                "(FeatureKind.severity, docs/extending.md)"}
+    unit = kind.key(spec.key).unit
+    values = dict(family.values)
+    try:
+        grid, refused = _grid(kind, spec, sc, values, fs, n, f_c)
+    except ValueError as exc:
+        return {"key": spec.key, "unit": unit, "reason": str(exc)}
+    if not grid:
+        return {"key": spec.key, "unit": unit, "reason": "the scenario's rules refuse every "
+                f"calibration value of {spec.key}: " + "; ".join(r for _, r in refused)}
+    from epicycle.simulation.output import read_signal as read_result
+    runs = [(0.0, calibration_data(sc, None, fs=fs, n=n, f_c=f_c))] + grid
+    curve = []
+    bar = _bar(len(runs), f"severity {family.name}", progress)
+    try:
+        for s, data in runs:
+            path = _run(data, "severity calibration", progress)
+            _, x = read_result(path, channel)
+            power, _, _ = feature(np.asarray(x, dtype=float))
+            curve.append((float(s), float(power), str(path)))
+            bar.update(1)
+    finally:
+        bar.close()
+    sizes = [c[0] for c in curve]
+    powers = [c[1] for c in curve]
+    out = {"key": spec.key, "unit": unit, "kind": kind.name,
+           "line_power": signal_power, "line_power_sigma": math.sqrt(max(signal_variance, 0.0)),
+           "lines": len(lines["record"]),
+           "curve": [{"value": s, "line_power": p} for s, p in zip(sizes, powers)],
+           "assumes": {**calibration_table(kind, spec, values, 0.0), "channel": channel,
+                       "carrier_rpm": 60.0 * f_c,
+                       "load_torque": sc.data["operating"]["load_torque"]},
+           "note": spec.note, "calibration": [c[2] for c in curve]}
+    out["assumes"].pop(spec.key)
+    if refused:
+        out["left_out"] = [{"value": s, "reason": r} for s, r in refused]
+    top = _rising(powers)
+    if top < len(powers) - 1:
+        out["note"] += (f"; the line power stops growing with {spec.key} beyond "
+                        f"{sizes[top]:.4g} {unit}: the curve is read to there")
+    sizes, powers = sizes[:top + 1], powers[:top + 1]
+    if top == 0:
+        out.update(estimate=None, interval_95=[None, None],
+                   reason=f"the line power does not grow with {spec.key}: no size can be read")
+        return out
+    sigma = out["line_power_sigma"]
+    est = invert(signal_power, sizes, powers)
+    lo = invert(signal_power - Z95 * sigma, sizes, powers)
+    hi = invert(signal_power + Z95 * sigma, sizes, powers)
+    out["estimate"] = est
+    # a lower end above the curve's top is only known to be at least that size
+    out["interval_95"] = [lo if lo is not None else sizes[-1], hi]
+    if est is None:
+        out["reason"] = (f"the line power is above the calibration's at {spec.key} = "
+                         f"{sizes[-1]:.4g} {unit}: the size is at least the interval's lower "
+                         "end")
+    return out
+
+
+def from_record(x, *, fs: float, sc, family, lines_hz, steps: dict, reference=None,
+                channel: str = "carrier_speed", f_c: float | None = None,
+                progress: bool = True) -> dict:
+    """The severity of ``family`` in the record ``x`` read at the lines ``lines_hz`` (Hz;
+    e.g. the family's catalogue lines, :attr:`~epicycle.lines.DiagnosisFamily.lines_hz`),
+    without a diagnosis deciding it is present: the record through the planetary
+    diagnosis's pipeline (linear prediction fitted on ``reference`` if given, else on
+    ``x``; ``steps`` the pipeline's, :func:`epicycle.diagnose.default_steps` ``(True)``
+    for a planetary gearbox), then
+    :func:`estimate`.  ``f_c`` (Hz) defaults to the scenario's carrier speed.  On a healthy
+    record the estimate should be 0 with an interval from 0 (the control of
+    ``python -m epicycle.study.experiments severity``)."""
+    from epicycle.dsp.pipeline import benchmark
+    x = np.asarray(x, dtype=float)
+    res = benchmark(x, fs=fs, lp=True, reference=reference, **steps)
+    model = res.lp.model
+    lines = [float(h) for h in lines_hz]
+    power, var, _ = line_power(res.frequencies, res.squared_spectrum, lines)
+
+    def feature(y):
+        r = benchmark(y, fs=fs, lp=lambda s: model.residual(s), **steps)
+        return line_power(r.frequencies, r.squared_spectrum, lines)
+
+    return estimate(sc, family, signal_power=power, signal_variance=var,
+                    lines={"record": lines, "nominal": lines}, feature=feature, fs=fs,
+                    n=x.size, f_c=sc.frequencies["f_c"] if f_c is None else f_c,
+                    channel=channel, progress=progress)
+
+
+def _rising(powers) -> int:
+    """Index of the last point of the curve's first rising run (the curve is read to it)."""
+    top = 0
+    for i in range(1, len(powers)):
+        if powers[i] <= powers[top]:
+            break
+        top = i
+    return top
+
+
+def invert(power: float, sizes, powers) -> float | None:
+    """The size at which the (increasing) curve ``powers(sizes)`` reaches ``power``: a
+    monotone cubic (``scipy.interpolate.PchipInterpolator``) through the log of the size
+    against the log of the power, which a power law (line power ~ size^q, q about 2 for a
+    linear response, more for a spall the balls start to drop into) makes straight; from
+    a healthy first point (size 0) to the next, linear in the root of the power.  0 below
+    the curve's first point, None above its last."""
+    from scipy.interpolate import PchipInterpolator
+    sizes = np.asarray(sizes, dtype=float)
+    powers = np.asarray(powers, dtype=float)
+    if power <= powers[0]:
+        return float(sizes[0])
+    if power > powers[-1]:
+        return None
+    start = 1 if sizes[0] == 0.0 else 0
+    if start and power <= powers[1]:
+        r = np.sqrt(np.maximum(powers[:2], 0.0))
+        return float(np.interp(math.sqrt(power), r, sizes[:2]))
+    lp, ls = np.log(powers[start:]), np.log(sizes[start:])
+    if lp.size == 1:
+        return float(sizes[start])
+    return float(np.exp(PchipInterpolator(lp, ls)(math.log(power))))
+
+
+def _bar(total, what, progress):
+    from tqdm import tqdm
+    return tqdm(total=total, desc=what, unit="run", file=sys.stderr, disable=not progress,
+                leave=False)
+
+
+def record_channels(data: dict) -> list:
+    """The one-dimensional signals a scenario's result records (the channels a
+    calibration can be read on; simulation/output.py)."""
+    out = ["carrier_speed", "ring_acceleration_x", "ring_acceleration_y",
+           "housing_force_x", "housing_force_y"]
+    if data["model"].get("housing"):
+        out += ["housing_acceleration_x", "housing_acceleration_y"]
+    return out + [f"sensor_{s['name']}" for s in data.get("sensors", [])]
+
+
+def calibration_channel(data: dict, record_channel, given, frame: str) -> str:
+    """The simulated channel a record corresponds to: ``given`` (``--calibration-channel``),
+    else the record's own channel name when the scenario records it, else the carrier IAS
+    for a carrier-frame record and the scenario's one sensor for a fixed-frame one; a
+    one-line error otherwise."""
+    known = record_channels(data)
+    if given is not None:
+        if given not in known:
+            raise ValueError(f"--calibration-channel {given!r} is not a channel the gearbox "
+                             f"scenario records ({known})")
+        return given
+    if record_channel in known:
+        return record_channel
+    if frame == "carrier":
+        return "carrier_speed"
+    sensors = [c for c in known if c.startswith("sensor_")]
+    if len(sensors) == 1:
+        return sensors[0]
+    raise ValueError(f"--severity: the record's channel {record_channel!r} is not one the "
+                     f"gearbox scenario records; name the one it corresponds to with "
+                     f"--calibration-channel (one of {known})")

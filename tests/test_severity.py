@@ -1,0 +1,174 @@
+"""Severity (``epicycle diagnose --severity``, :mod:`epicycle.severity`).
+
+Tiers: the line-power statistics against their closed form on synthetic lines in noise
+(mean and spread over realisations); the inversion against a curve whose answer is
+built in; end to end, a spall of known depth between the calibration's grid values
+simulated and sized, the healthy record sized 0 at the same lines, the calibration
+read from its cache the second time; bad arguments refused in one line.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from conftest import ROOT
+
+from epicycle import severity as sev
+from epicycle.dsp.envelope import amplitude_spectrum
+
+
+def _lines_in_noise(rng, amps, freqs, sigma, fs=2000.0, n=8000):
+    t = np.arange(n) / fs
+    x = sum(a * np.cos(2 * np.pi * f * t + rng.uniform(0, 2 * np.pi))
+            for a, f in zip(amps, freqs))
+    return x + rng.normal(0.0, sigma, n)
+
+
+def test_line_power_is_unbiased_in_noise_and_its_spread_is_predicted(rng):
+    fs = 2000.0
+    freqs = [52.3, 131.1, 247.77, 400.0]   # on and off the bins (0.25 Hz)
+    amps = [0.05, 0.03, 0.04, 0.02]
+    f, a, _ = amplitude_spectrum(_lines_in_noise(rng, amps, freqs, 0.0), fs=fs, window="hann")
+    clean, _, n = sev.line_power(f, a, freqs)
+    assert n == 4
+    powers, sigmas = [], []
+    for _ in range(400):
+        f, a, _ = amplitude_spectrum(_lines_in_noise(rng, amps, freqs, 1.0), fs=fs,
+                                     window="hann")
+        p, v, _ = sev.line_power(f, a, freqs)
+        powers.append(p)
+        sigmas.append(math.sqrt(v))
+    powers = np.array(powers)
+    # noise 1.0 against lines of 0.02-0.05 (noise power 0.2-1.3 of the lines' per line):
+    # the mean within 3 standard errors of the noise-free lines' power
+    assert abs(powers.mean() - clean) < 3 * powers.std() / math.sqrt(powers.size)
+    assert 0.75 < np.median(sigmas) / powers.std() < 1.35
+    # a line set placed off the lines reads noise only: zero on average
+    off = [v + 7.3 for v in freqs]
+    p_off = [sev.line_power(*amplitude_spectrum(_lines_in_noise(rng, amps, freqs, 1.0), fs=fs,
+                                                window="hann")[:2], off)[0]
+             for _ in range(200)]
+    assert abs(np.mean(p_off)) < 3 * np.std(p_off) / math.sqrt(len(p_off))
+    # the median's finite-sample factor: ln 2 in the limit, the order statistics' mean
+    assert sev.expected_median(10 ** 5) == pytest.approx(math.log(2), rel=1e-4)
+    m = rng.exponential(size=(20000, 46))
+    assert np.median(m, axis=1).mean() == pytest.approx(sev.expected_median(46), rel=0.005)
+
+
+def test_invert_recovers_a_power_law_and_says_where_the_curve_ends():
+    sizes = [0.0, 2.5e-6, 5e-6, 7.5e-6, 1e-5, 1.25e-5]
+    powers = [1e-3] + [3.0 * (s / 1e-6) ** 3.4 for s in sizes[1:]]
+    for s in (3e-6, 6.2e-6, 1.1e-5):
+        assert sev.invert(3.0 * (s / 1e-6) ** 3.4, sizes, powers) == pytest.approx(s, rel=1e-3)
+    assert sev.invert(0.0, sizes, powers) == 0.0
+    assert sev.invert(2 * powers[-1], sizes, powers) is None
+    # between the healthy point and the first size: linear in the root of the power
+    mid = (math.sqrt(powers[0]) + math.sqrt(powers[1])) / 2
+    assert sev.invert(mid ** 2, sizes, powers) == pytest.approx(1.25e-6, rel=1e-3)
+    assert sev._rising([1.0, 2.0, 3.0, 2.5, 4.0]) == 2
+    assert sev._rising([1.0, 1.0]) == 0
+
+
+@pytest.fixture(scope="module")
+def records(tmp_path_factory):
+    from epicycle.simulation import scenario as scn
+    from epicycle.study.runner import run_study
+    from epicycle.study.scenarios import LOOP_OPERATING, LOOP_SENSOR, study_model
+    out = tmp_path_factory.mktemp("severity")
+
+    def sc(name, faults):
+        return scn.from_dict({"base": "default", "scenario": {"name": name},
+                              "model": study_model(), "operating": dict(LOOP_OPERATING),
+                              "simulation": {"run_in": 0.3, "duration": 2.0, "fs": 20000.0},
+                              "sensors": [dict(LOOP_SENSOR)], "faults": faults}, name)
+    healthy = sc("healthy", [])
+    spall = sc("spall", [{"kind": "outer_spall", "planet": 1, "depth": 7e-6, "width": 0.05,
+                          "taper": 0.5}])
+    manifest = run_study([({"id": "healthy", "group": "h"}, healthy),
+                          ({"id": "spall", "group": "f"}, spall)], out, workers=2,
+                         progress=False)
+    assert all(v["status"] == "complete" for v in manifest.values()), manifest
+    gearbox = out / "gearbox.toml"
+    gearbox.write_text(healthy.to_toml())
+    return out, gearbox, healthy
+
+
+@pytest.mark.slow
+def test_a_spall_between_the_grid_values_is_sized_and_the_healthy_record_is_zero(
+        records, tmp_path, monkeypatch):
+    from epicycle.diagnose import default_steps, diagnose
+    from epicycle.lines import diagnosis_families
+    from epicycle.simulation.output import read_signal
+    out, gearbox, healthy = records
+    monkeypatch.setattr(sev, "calibration_dir", lambda: tmp_path / "cal")
+    r = diagnose(out / "spall.h5", channel="carrier_speed", gearbox=gearbox,
+                 reference=out / "healthy.h5", severity=True, progress=False)
+    row = next(e for e in r["ranking"] if e["present"])
+    assert row["kind"] == "outer_spall"
+    s = row["severity"]
+    assert s["key"] == "depth" and s["unit"] == "m"
+    # the record is noise-free: what is left is the curve's interpolation
+    assert s["estimate"] == pytest.approx(7e-6, rel=0.03)
+    lo, hi = s["interval_95"]
+    assert lo <= s["estimate"] <= hi
+    assert s["assumes"]["width"] == 0.05 and s["assumes"]["carrier_rpm"] == pytest.approx(
+        r["carrier_rpm"])
+    assert [c["value"] for c in s["curve"]][:2] == [0.0, 2.5e-6]
+    powers = [c["line_power"] for c in s["curve"]]
+    assert powers == sorted(powers)   # the spall's lines grow with its depth
+    cached = sorted((tmp_path / "cal").glob("*.h5"))
+    assert len(cached) == len(s["curve"])
+    # the second time the runs come from the cache: no simulation
+    import epicycle.simulation.run as run
+
+    def no_simulation(*a, **k):
+        raise AssertionError("simulated again")
+    monkeypatch.setattr(run, "simulate", no_simulation)
+    again = diagnose(out / "spall.h5", channel="carrier_speed", gearbox=gearbox,
+                     reference=out / "healthy.h5", severity=True, progress=False)
+    assert next(e for e in again["ranking"] if e["present"])["severity"]["estimate"] == \
+        s["estimate"]
+    # the control: the healthy record at the family's own lines is sized 0
+    fam = next(f for f in diagnosis_families(healthy.frequencies, 3, healthy.geometry.n_balls)
+               if f.name == "outer_spall")
+    _, h = read_signal(out / "healthy.h5", "carrier_speed")
+    e = sev.from_record(h, fs=20000.0, sc=healthy, family=fam,
+                        lines_hz=[v for v in fam.lines_hz if v < 1000], steps=default_steps(True),
+                        reference=h, progress=False)
+    assert e["estimate"] == 0.0 and e["interval_95"][0] == 0.0
+
+
+class _Done:
+    def __init__(self, rc, stderr):
+        self.returncode, self.stderr = rc, stderr
+
+
+def _cli(*args):
+    import io
+    from contextlib import redirect_stderr, redirect_stdout
+
+    from epicycle.cli import main
+    err = io.StringIO()
+    with redirect_stderr(err), redirect_stdout(io.StringIO()):
+        try:
+            rc = main(list(args))
+        except SystemExit as exc:
+            rc = exc.code
+    return _Done(rc, err.getvalue())
+
+
+def test_severity_needs_a_gearbox_and_a_known_channel(tmp_path, rng):
+    x = tmp_path / "x.npy"
+    np.save(x, rng.normal(size=20000))
+    p = _cli("diagnose", str(x), "--fs", "20000", "--rpm", "1800", "--bearing", "6205",
+             "--severity")
+    assert p.returncode == 2 and "--severity needs --gearbox" in p.stderr
+    assert len(p.stderr.strip().splitlines()) == 1 and "Traceback" not in p.stderr
+    p = _cli("diagnose", str(x), "--fs", "20000", "--rpm", "1800", "--bearing", "6205",
+             "--calibration-channel", "carrier_speed")
+    assert p.returncode == 2 and "only with --severity" in p.stderr
+    p = _cli("diagnose", str(x), "--fs", "20000", "--gearbox",
+             str(ROOT / "scenarios" / "default.toml"), "--severity", "--calibration-channel",
+             "sensor_nowhere")
+    assert p.returncode == 2 and "'sensor_nowhere'" in p.stderr and "records" in p.stderr
+    assert "Traceback" not in p.stderr
