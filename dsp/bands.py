@@ -86,6 +86,9 @@ median), so two given bins both above ``r / sqrt 2`` are as unlikely as one abov
 REFERENCE_DB = 6.0
 """With a healthy reference, a line must also stand this far above it, dB."""
 
+COMB_P = 1e-6
+"""False-alarm probability of one family's harmonic-sum test (:func:`comb_test`) on noise."""
+
 
 @dataclass(frozen=True)
 class FaultSpec:
@@ -140,6 +143,11 @@ class FaultSpec:
     slip: bool = True
     half_orders: bool = False
     masked_by: tuple = ()
+    comb: int = 0
+    """Harmonics of a harmonic-sum test (0: none): a fault whose power spreads thinly over
+    many harmonics (a cracked tooth's short stiffness loss once per meeting) is also
+    present when the sum of its harmonics' powers over their local medians beats noise
+    at :data:`COMB_P` (:func:`comb_test`), though no two of them stand ``line_db``."""
 
     def modulations(self):
         """``[(frequency, sidebands, alone)]``: the first modulation, then ``extra``."""
@@ -314,19 +322,84 @@ class FaultAssessment:
     reference: bool = False
 
 
+def comb_test(f, amplitude, fs_: FaultSpec, *, exclude=(), reference=None,
+              reference_db: float = REFERENCE_DB, p: float = COMB_P):
+    """``(statistic, threshold, lines)``: the harmonic-sum test of ``fs_`` over its first
+    ``fs_.comb`` harmonics ``k f``, each at its nearest bin (the test is for positive
+    drives, whose lines do not slip).
+
+    Each harmonic adds ``ln 2 (A / m)^2`` (``A`` its amplitude, ``m`` the median of the
+    +/- :data:`MEDIAN_BINS` bins around it, its own +/- 1 left out): for noise a unit
+    exponential (a bin's power is exponential, its median ``ln 2`` of its mean), so the
+    sum over ``K`` harmonics is Gamma(K, 1) and ``threshold`` is its upper ``p`` quantile.
+    Harmonics within one bin of ``exclude`` (bins of the healthy machine's families) are
+    left out of ``K``; with ``reference = (f, a)`` a harmonic adds only where it stands
+    ``reference_db`` above the reference (within a bin), so a healthy line adds nothing.
+    ``lines``: :class:`BandMetric` of the harmonics that added and stand 6 dB or more over
+    their median (the family's confirming lines when it passes)."""
+    from scipy.stats import gamma
+    f = np.asarray(f, dtype=float)
+    a = np.asarray(amplitude, dtype=float)
+    df = f[1] - f[0]
+    gain = 10 ** (reference_db / 20)
+    ex = set()
+    for i in exclude:
+        ex.update((i - 1, i, i + 1))
+    total, n, lines = 0.0, 0, []
+    for k in range(1, fs_.comb + 1):
+        c = k * fs_.frequency
+        i = int(round(c / df))
+        if i + MEDIAN_BINS >= a.size:
+            break
+        if i in ex or i < 2:
+            continue
+        around = np.concatenate([a[max(1, i - MEDIAN_BINS):i - 1], a[i + 2:i + MEDIAN_BINS + 1]])
+        m = float(np.median(around))
+        if m <= 0:
+            continue
+        n += 1
+        if reference is not None:
+            f_r, a_r = reference
+            j = int(round(c / (f_r[1] - f_r[0])))
+            if a[i] < gain * float(np.max(a_r[max(j - 1, 0):j + 2])):
+                continue
+        r = a[i] / m
+        total += np.log(2.0) * r * r
+        if r >= 2.0:
+            lines.append(BandMetric(fs_.name, k, 0, c, float(f[i]), float(a[i]), m,
+                                    float(20 * np.log10(r))))
+    if n == 0:
+        return 0.0, float("inf"), []
+    return float(total), float(gamma.isf(p, n)), lines
+
+
+def _distinct_lines(bands, df) -> int:
+    """How many separate lines ``bands`` stand on: peaks within one bin of each other are
+    one line."""
+    bins = sorted({int(round(b.peak_hz / df)) for b in bands})
+    n, last = 0, None
+    for i in bins:
+        if last is None or i - last > 1:
+            n += 1
+        last = i
+    return n
+
+
 def assess_faults(f, amplitude, faults, *, tolerance: float = 0.02,
                   threshold_db: float = DETECTION_DB, line_db: float = LINE_DB,
                   median_width_hz: float | None = None, reference=None,
                   reference_db: float = REFERENCE_DB,
-                  metrics_cache: dict | None = None) -> list[FaultAssessment]:
+                  metrics_cache: dict | None = None, comb: bool = False) -> list[FaultAssessment]:
     """Score every family, attribute shared lines, decide which faults are present.
 
     The rule is in the module docstring.  ``reference = (f_ref, amplitude_ref)``, the same
     spectrum of a healthy record: a line then stands only if it is also ``reference_db``
     above the reference there (+/- 1 bin).  ``metrics_cache``: a dict kept by a caller
     that assesses several sets of families over the same spectrum (each family's lines
-    are measured once).  Returns the fault families (not the reference
-    ones), best score first.
+    are measured once).  ``comb=True`` adds the families' harmonic-sum tests
+    (:func:`comb_test`, for a spectrum of the signal's own lines; a spall's dense envelope
+    lines pass them for most combs).  Returns the fault families (not the reference ones), best score
+    first.
     """
     if not faults:
         raise ValueError("faults is empty")
@@ -397,6 +470,17 @@ def assess_faults(f, amplitude, faults, *, tolerance: float = 0.02,
         bin_owner[i] = best[0]
         for n, b in claims[i]:
             owner[(n, id(b))] = best[0]
+    # the harmonic-sum test of the families that declare one (comb_test), away from the
+    # healthy machine's (reference families') lines
+    ref_bins = set()
+    for fs_ in faults:
+        if fs_.reference:
+            ref_bins |= {int(round(b.centre_hz / df)) for b in metrics[fs_.name]}
+            ref_bins |= {int(round(b.peak_hz / df)) for b in metrics[fs_.name]}
+    combs = {fs_.name: comb_test(f, amplitude, fs_, exclude=ref_bins, reference=reference,
+                                 reference_db=reference_db)
+             for fs_ in faults if comb and fs_.comb and not fs_.reference
+             and not (fs_.needs_reference and reference is None)}
     out = []
     for fs_ in faults:
         n = fs_.name
@@ -406,6 +490,9 @@ def assess_faults(f, amplitude, faults, *, tolerance: float = 0.02,
         lost = [b for b in standing[n] if owner[(n, id(b))] != n]
         harm = [b for b in own if b.mod == 0]
         ks = {b.k for b in harm}
+        # one peak is one line: harmonics of a fundamental below the resolution fall on
+        # the same bin (|5 f_o^c - BPFI^c| = 0.4 Hz in 0.5 Hz bins) and are not two
+        n_harm = _distinct_lines(harm, df)
         # first sidebands (first modulation, l = +/-1) of the family's own standing harmonics
         side = [b for b in own if b.mod == 1 and abs(b.l) == 1 and b.k in ks]
         # and those of a pair (both first sidebands of one harmonic, PAIR_DB lower), on
@@ -427,16 +514,23 @@ def assess_faults(f, amplitude, faults, *, tolerance: float = 0.02,
         elif fs_.needs_reference and reference is None:
             reason = ("its lines are also the healthy machine's; give a healthy reference to "
                       "tell them apart")
-        elif len(harm) < 2 and not pairs:
-            reason = (f"{len(harm)} of its harmonics stand {line_db:g} dB above the local "
+        elif n_harm < 2 and not pairs and n in combs and combs[n][0] > combs[n][1]:
+            present = True
+            stat, thr, lines = combs[n]
+            own = own + [b for b in lines if all(abs(b.peak_hz - o.peak_hz) > df for o in own)]
+            reason = (f"the sum of its {fs_.comb} harmonics' powers over their local medians is "
+                      f"{stat:.1f}, above {thr:.1f} (noise exceeds it with probability "
+                      f"{COMB_P:g}); {len(lines)} of them stand 6 dB")
+        elif n_harm < 2 and not pairs:
+            reason = (f"{n_harm} of its harmonics stand {line_db:g} dB above the local "
                       "median and are its own (2 needed, or the first with both first sidebands)")
         elif fs_.required and fs_.modulations() and not side and not pair_ks:
-            reason = f"{len(harm)} harmonics stand but none has its required sideband"
+            reason = f"{n_harm} harmonics stand but none has its required sideband"
         else:
             present = True
-            reason = (f"{len(harm)} harmonics with {len(side)} first sidebands standing"
+            reason = (f"{n_harm} harmonics with {len(side)} first sidebands standing"
                       + (f" and {len(used)} in pairs" if used else "")
-                      if side or used else f"{len(harm)} harmonics standing")
+                      if side or used else f"{n_harm} harmonics standing")
         out.append(FaultAssessment(n, score, first.peak_hz, score >= threshold_db, present,
                                    reason, own, lost, bands, fs_.reference))
     # parsimony from the line sets: a present family whose confirming lines all sit on

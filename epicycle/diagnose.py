@@ -401,8 +401,14 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
     res = benchmark(meas.signal, fs=fs, lp=True, reference=ref, **steps)
     kw = dict(tolerance=tolerance, threshold_db=threshold_db, line_db=line_db,
               reference=ref_spec)
+    raw = None
     if families:
-        ranking = assess_families(res.frequencies, res.squared_spectrum, families, **kw)
+        if rmeas is not None:   # the record's and the reference's own lines (assess_families)
+            from epicycle.dsp.envelope import amplitude_spectrum
+            raw = (amplitude_spectrum(meas.signal, fs=fs)[1],
+                   amplitude_spectrum(rmeas.signal, fs=fs)[1])
+        ranking = assess_families(res.frequencies, res.squared_spectrum, families, raw=raw,
+                                  **kw)
     else:
         ranking = assess_faults(res.frequencies, res.squared_spectrum, faults, **kw)
     band = steps["band"]
@@ -418,12 +424,13 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
         "reference": None if reference is None else str(reference),
         "detection_threshold_db": threshold_db, "line_threshold_db": line_db,
         "tolerance": tolerance, "characteristic_hz": characteristic,
-        "ranking": _ranking(ranking, specs, families, line),
+        "ranking": _ranking(ranking, specs, families, line,
+                            res.frequencies[1] - res.frequencies[0]),
         "timings_s": {k: round(v, 3) for k, v in res.timings.items()},
     }
     out["present"] = list(dict.fromkeys(r["fault"] for r in out["ranking"] if r["present"]))
     if severity:
-        _severities(out, ranking, families, res, steps, gear_sc, freqs["f_c"], fs,
+        _severities(out, ranking, families, res, raw, steps, gear_sc, freqs["f_c"], fs,
                     meas.signal.size, sev_channel, progress)
     if figures:
         from epicycle.dsp.plots import plot_envelope_spectrum, plot_pipeline
@@ -440,19 +447,25 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
     return out
 
 
-def _severities(out, ranking, families, res, steps, sc, f_c, fs, n, channel, progress):
+def _severities(out, ranking, families, res, raw, steps, sc, f_c, fs, n, channel, progress):
     """Add ``severity`` to every present entry of ``out["ranking"]`` with a kind
     (:func:`epicycle.severity.estimate`): the record's line power at its confirming lines
     against calibration runs read through the same pipeline (the linear-prediction
-    filter the diagnosis fitted, the same steps)."""
+    filter the diagnosis fitted, the same steps), in the spectrum the entry was found in
+    (an entry of the raw spectrum: the amplitude spectrum of the signal itself)."""
+    from epicycle.dsp.envelope import amplitude_spectrum
     from epicycle.severity import estimate, line_power
     by_name = {a.fault: a for a in ranking}
     model = res.lp.model if res.lp is not None else None
 
-    def spectrum(x):
+    def envelope_spectrum(x):
         lp = (lambda s: model.residual(s)) if model is not None else False
         r = benchmark(x, fs=fs, lp=lp, **steps)
         return r.frequencies, r.squared_spectrum
+
+    def raw_spectrum(x):
+        f, a, _ = amplitude_spectrum(x, fs=fs)
+        return f, a
 
     for row in out["ranking"]:
         fam = families.get(row["family"])
@@ -461,9 +474,12 @@ def _severities(out, ranking, families, res, steps, sc, f_c, fs, n, channel, pro
         a = by_name[row["family"]]
         rec = [b.peak_hz for b in a.confirming]
         nominal = [b.centre_hz for b in a.confirming]
-        power, var, _ = line_power(res.frequencies, res.squared_spectrum, rec)
+        in_raw = getattr(a, "spectrum", "envelope") == "raw"
+        spectrum = raw_spectrum if in_raw else envelope_spectrum
+        power, var, _ = line_power(res.frequencies, raw[0] if in_raw else res.squared_spectrum,
+                                   rec)
 
-        def feature(x, nominal=nominal):
+        def feature(x, nominal=nominal, spectrum=spectrum):
             return line_power(*spectrum(x), nominal)
 
         row["severity"] = estimate(sc, fam, signal_power=power, signal_variance=var,
@@ -491,9 +507,9 @@ def _inside(a, bins, df) -> bool:
     return lines_on(a.confirming, bins, df, nominal=True)
 
 
-def assess_families(f, amplitude, families: dict, *, reference=None, **kw) -> list:
+def assess_families(f, amplitude, families: dict, *, reference=None, raw=None, **kw) -> list:
     """:func:`~epicycle.dsp.bands.assess_faults` over registry families
-    (:func:`epicycle.lines.diagnosis_families`), in two stages.
+    (:func:`epicycle.lines.diagnosis_families`), in two stages, each in one or two spectra.
 
     1. The families of kinds without an unknown order (spalls, tooth cracks, eccentric
        gears, with the reference families) compete for the lines together, as one
@@ -507,7 +523,24 @@ def assess_families(f, amplitude, families: dict, *, reference=None, **kw) -> li
        beside a family present in stage 1 at all (parsimony: a localized fault's mixing
        products, which the catalogue does not list in full, stand where a waviness order
        has lines; measured on the loop's inner and ball spalls seen by the fixed sensor).
-       Stage 1's verdicts are not changed by stage 2.
+       Stage 1's verdicts are not changed by stage 2.  Of the orders of several kinds
+       present, only the best-scoring kind's are kept (one distributed fault at a time:
+       a strong one's mixing products stand where another kind's orders have lines;
+       measured on ball waviness of order 14, which made an outer waviness of order 27
+       present in 8 of 8 realisations on the carrier IAS).
+
+    ``amplitude`` is the squared envelope spectrum.  ``raw = (amplitude, reference)``,
+    the amplitude spectra of the record itself and of its healthy reference on the same
+    frequencies: a distributed fault or a gear fault changes the signal's own lines (a
+    waviness of order 14 on the outer race puts the strongest line of the carrier IAS at
+    ``|14 f_o^c - 2 BPFI^c|``, 150 dB over the healthy record's, which the squared
+    envelope of the prediction residual shows 30 dB down among mesh sidebands), so each
+    stage is also run on the raw spectrum against the reference's, for the families that
+    are not impulsive (:attr:`~epicycle.lines.DiagnosisFamily.impulsive`: a spall's
+    power is in the envelope's modulation).  A family the envelope does not confirm is
+    present from the raw spectrum under the same rules, and only where stage 1 found
+    nothing in the envelope (no gear or distributed fault is claimed beside a present
+    spall); its entry says ``spectrum = "raw"``.
 
     Returns the assessments, best score first (an order's as its own family).
     """
@@ -519,8 +552,13 @@ def assess_families(f, amplitude, families: dict, *, reference=None, **kw) -> li
     fixed = [fam for fam in families.values() if fam not in ordered]
     base_specs = [fam.spec for fam in fixed]
     cache: dict = {}
+    # the harmonic-sum test (a crack's thin comb of the signal's own lines) is a test of
+    # the raw spectrum: in the envelope a spall's dense mixing products pass it for any
+    # comb (measured: a ring crack's, beside every outer spall)
     first = assess_faults(f, amplitude, base_specs, reference=reference, metrics_cache=cache,
                           **kw)
+    for a in first:
+        a.spectrum = "envelope"
     present = [a for a in first if a.present]
     healthy = [] if reference is not None else [
         fam.spec.name for fam in fixed if fam.spec.needs_reference]
@@ -529,42 +567,118 @@ def assess_families(f, amplitude, families: dict, *, reference=None, **kw) -> li
         if a.fault in healthy:
             healthy_bins |= _line_bins(a, df, families.get(a.fault))
     present_bins = {p.fault: _line_bins(p, df, families.get(p.fault)) for p in present}
-    out = list(first)
+    # a present family whose lines are the healthy machine's (needs_reference: the inner
+    # race's k BPFI^c, the bearing's varying-compliance lines, which any change of its
+    # stiffness raises, a wavy or odd-sized ball's too) is the least specific evidence: it
+    # does not keep a searched order out by parsimony, and gives way to one present with
+    # a higher score (measured: ball waviness of order 14 named the inner race in 5 of 6
+    # realisations on the 8 s carrier IAS at 0 dB, its own family scoring 34 dB to 12)
+    unspecific = {a.fault: a for a in present
+                  if families.get(a.fault) is not None and families[a.fault].spec.needs_reference}
+    specific_bins = {n: b for n, b in present_bins.items() if n not in unspecific}
+    displaced, orders = {}, {}
     for fam in ordered:
-        joint = assess_faults(f, amplitude, base_specs + [fam.spec], reference=reference,
-                              metrics_cache=cache, **kw)
-        a = next(x for x in joint if x.fault == fam.spec.name)
-        if a.present:
-            by = next((p for p, bins in present_bins.items() if _inside(a, bins, df)), None)
-            if by is not None:
+        a = _order(f, amplitude, base_specs, fam, reference, cache, kw, df, specific_bins,
+                   healthy_bins)
+        if a.present and unspecific:
+            inside = next((n for n in unspecific if _inside(a, present_bins[n], df)), None)
+            weaker = [n for n, u in unspecific.items() if u.score < a.score]
+            if inside is not None:
                 a.present = False
-                a.reason = (f"its confirming lines are also {by}'s, which is present: it cannot "
-                            "be told beside it")
-            elif present_bins:
-                # parsimony: beside a present localized fault, the lines of a searched order
-                # may be that fault's mixing products, which the catalogue does not list in
-                # full (docs/results.md: an independent line search explains 0.19-0.91 of a
-                # spall's strong lines); not claimed as a second fault
+                a.reason = f"its confirming lines are also {inside}'s, which is present"
+            elif len(weaker) < len(unspecific):
                 a.present = False
-                a.reason = (f"stands beside {', '.join(present_bins)}, which is present: a "
-                            "second, distributed fault is not claimed beside it (its lines may "
-                            "be that fault's mixing)")
-            elif healthy_bins and _inside(a, healthy_bins, df):
+                a.reason = (f"stands beside {', '.join(unspecific)}, present with a higher "
+                            "score")
+            else:
+                for n in weaker:
+                    displaced.setdefault(n, a.fault)
+        a.spectrum = "envelope"
+        orders[fam.name] = a
+    # the raw spectrum (docstring), where the envelope confirmed nothing: stage 1 there
+    # for the families that are not impulsive, then each order
+    if raw is not None and not present and not any(a.present for a in orders.values()):
+        raw_cache: dict = {}
+        a_raw, ref_raw = raw
+        found = {}
+        for a in assess_faults(f, a_raw, base_specs, reference=(f, ref_raw),
+                               metrics_cache=raw_cache, comb=True, **kw):
+            fam = families.get(a.fault)
+            if a.present and fam is not None and not fam.impulsive:
+                a.spectrum = "raw"
+                found[a.fault] = a
+        first = [found.get(a.fault, a) for a in first]
+        raw_bins = {p.fault: _line_bins(p, df, families.get(p.fault)) for p in found.values()}
+        for fam in ordered:
+            if fam.impulsive:
+                continue
+            b = _order(f, a_raw, base_specs, fam, (f, ref_raw), raw_cache, kw, df, raw_bins,
+                       set(), raw_spectrum=True)
+            if b.present:
+                b.spectrum = "raw"
+                orders[fam.name] = b
+    out = list(first) + list(orders.values())
+    for n, by in displaced.items():
+        u = unspecific[n]
+        u.present = False
+        u.reason = (f"its lines (the healthy bearing's varying-compliance lines, which any "
+                    f"change of its stiffness raises) are explained by {by}, present with a "
+                    "higher score")
+    # one distributed fault at a time: beside the best present order of one kind, an order
+    # of another kind is not claimed (a strong ball waviness of order 14 makes envelope
+    # lines that an outer waviness of order 26-27 reads as its own: mixing products
+    # outside either family's line set, which the line-set rule cannot catch)
+    orders_present = sorted((a for a in out if a.present and families.get(a.fault) in ordered),
+                            key=lambda a: a.score, reverse=True)
+    if orders_present:
+        best = orders_present[0]
+        best_kind = families[best.fault].kinds
+        for a in orders_present[1:]:
+            if families[a.fault].kinds != best_kind:
                 a.present = False
-                a.reason = ("its confirming lines are the healthy machine's too; give a healthy "
-                            "reference to tell them apart")
-        out.append(a)
+                a.reason = (f"stands beside {best.fault}, a distributed fault present with a "
+                            "higher score: a second one is not claimed beside it (its lines "
+                            "may be that fault's mixing)")
     out.sort(key=lambda r: r.score, reverse=True)
     return out
 
 
-def _ranking(ranking, specs, families, line) -> list:
+def _order(f, amplitude, base_specs, fam, reference, cache, kw, df, present_bins,
+           healthy_bins, raw_spectrum=False):
+    """Stage 2 of :func:`assess_families` for one searched order in one spectrum."""
+    joint = assess_faults(f, amplitude, base_specs + [fam.spec], reference=reference,
+                          metrics_cache=cache, comb=raw_spectrum, **kw)
+    a = next(x for x in joint if x.fault == fam.spec.name)
+    if a.present:
+        by = next((p for p, bins in present_bins.items() if _inside(a, bins, df)), None)
+        if by is not None:
+            a.present = False
+            a.reason = (f"its confirming lines are also {by}'s, which is present: it cannot "
+                        "be told beside it")
+        elif present_bins:
+            # parsimony: beside a present localized fault, the lines of a searched order
+            # may be that fault's mixing products, which the catalogue does not list in
+            # full (docs/results.md: an independent line search explains 0.19-0.91 of a
+            # spall's strong lines); not claimed as a second fault
+            a.present = False
+            a.reason = (f"stands beside {', '.join(present_bins)}, which is present: a "
+                        "second, distributed fault is not claimed beside it (its lines may "
+                        "be that fault's mixing)")
+        elif healthy_bins and _inside(a, healthy_bins, df):
+            a.present = False
+            a.reason = ("its confirming lines are the healthy machine's too; give a healthy "
+                        "reference to tell them apart")
+    return a
+
+
+def _ranking(ranking, specs, families, line, df) -> list:
     """The JSON ranking: one entry per family, each naming where the fault is
     (``fault``), its registry kind (``kind``; ``kinds`` when several kinds make the same
     lines; ``alternatives``: other locations whose kinds make the same lines) and, for a
     kind searched over orders, its ``order``: of one kind's orders only the best is kept
     (present first, then the score), the order estimate, with how many orders were
-    searched (``orders_searched``).  Present families first, then by score."""
+    searched (``orders_searched``); ``df`` the spectrum's bin width (Hz).  Present
+    families first, then by score."""
     rows = []
     for r in ranking:
         fam = families.get(r.fault)
@@ -572,6 +686,7 @@ def _ranking(ranking, specs, families, line) -> list:
                "kind": fam.kinds[0] if fam else None,
                "score": round(r.score, 3), "frequency_hz": round(r.frequency_hz, 4),
                "detected": r.detected, "present": r.present, "reason": r.reason,
+               "spectrum": getattr(r, "spectrum", "envelope"),
                "confirming": [line(b) for b in r.confirming],
                "expected_hz": specs[r.fault].frequency}
         if fam and len(fam.kinds) > 1:
@@ -587,8 +702,21 @@ def _ranking(ranking, specs, families, line) -> list:
         fam = families.get(row["family"])
         return bool(fam and fam.searched)
 
-    def rank(row):   # present first; a named order before a merged set (odd ball waviness)
-        return (row["present"], "order" in row, row["score"])
+    def rank(row):
+        # present first; a named order before a merged set (odd ball waviness); then the
+        # order whose confirming lines sit nearest their own positions, in whole bins (the
+        # slip search lets a neighbouring order's comb reach the true order's lines:
+        # |9 f_o^c - BPFI^c| is 0.4 Hz from |14 f_o^c - 2 BPFI^c|, 3 bins of an 8 s
+        # record, within the 2 % slip of a 32 Hz line); then the score
+        return (row["present"], "order" in row, -round(offsets.get(row["family"], 0.0)),
+                row["score"])
+
+    offsets = {}
+    for r in ranking:
+        central = [b for b in r.confirming if b.mod == 0] or r.confirming
+        if central:
+            offsets[r.fault] = float(np.mean([abs(b.peak_hz - b.centre_hz) for b in central])) \
+                / df
 
     best, searched = {}, {}
     for row in rows:

@@ -576,6 +576,10 @@ class DiagnosisFamily:
     shifts included) up to the diagnosis' ``fmax``: the line set that decides which
     family's evidence another's contains (a spall's every harmonic, not only the ones
     scored)."""
+    impulsive: bool = False
+    """Every kind of it makes impacts (a spall's pattern): its power is in the envelope's
+    modulation, not in the signal's own lines, so only the envelope spectrum can confirm
+    it (:func:`epicycle.diagnose.assess_families`)."""
     values: dict = field(default_factory=dict, compare=False)
     """The scenario values of ``kinds[0]`` the family was derived at (its gear, its order;
     amplitude-like keys at a unit value): with a kind's :class:`SeveritySpec
@@ -640,17 +644,23 @@ def _family_spec(name, sig, fr, n_planets, n_balls, fixed, K, frame):
         # the carrier harmonics of the transfer path (and k N f_c the planet pass): only a
         # rise over a healthy reference tells the fault, and it has no sidebands there
         carrier = frame == "fixed" and abs(gen - fr["f_c"]) < 1e-9 * fr["f_c"]
+        # a stiffness loss over one tooth's engagement once per meeting: its power is
+        # spread thinly over the meeting rate's harmonics up to about the mesh frequency
+        # and beyond (a pulse a mesh period long), so the family also takes the
+        # harmonic-sum test over those below 2 f_mesh (dsp.bands.comb_test)
+        comb = max(K, int(2 * fr["f_mesh"] / rate)) \
+            if getattr(sig, "planet_multiples", True) else 0
         if abs(rate - gen) > 1e-9 * gen:
             # the power at k N gen; the harmonics of gen between them as first sidebands
             return FaultSpec(name, rate, gen, K, 0 if carrier else 1,
                              extra=() if carrier else fixed, slip=False,
-                             needs_reference=carrier)
+                             needs_reference=carrier, comb=comb)
         if carrier:
             # every line of it is a carrier harmonic, which the transfer path makes for
             # any fault on a planet: its positions cannot tell it (an eccentric ring seen
             # by a fixed sensor); not searched
             return None
-        return FaultSpec(name, gen, 0.0, 2 * K, 0, extra=fixed, slip=False)
+        return FaultSpec(name, gen, 0.0, 2 * K, 0, extra=fixed, slip=False, comb=comb)
     cage = fr[_cage(sig, n_balls)]
     if sig.location == "inner":
         # fixed in the carrier frame: the healthy bearings' varying-compliance lines
@@ -680,6 +690,11 @@ def _family_spec(name, sig, fr, n_planets, n_balls, fixed, K, frame):
     # no spin harmonic survives (odd ball waviness): only the ball's size, l cage
     return FaultSpec(name, cage, 0.0, 3 * S, 0, extra=fixed,
                      needs_reference=sig.all_balls)
+
+
+def _impulsive(sig) -> bool:
+    """A signature whose fault makes impacts (a spall): its lines are the envelope's."""
+    return getattr(sig, "pattern", None) == "spall"
 
 
 def _family_key(spec):
@@ -774,13 +789,15 @@ def _diagnosis_families(fr, n_planets, n_balls, frame, harmonics, sensor_width,
                     f: getattr(old.spec, f) for f in ("frequency", "modulation", "harmonics",
                                                       "sidebands", "extra", "required",
                                                       "slip")},
+                    comb=max(old.spec.comb, spec.comb),
                     needs_reference=old.spec.needs_reference or spec.needs_reference,
                     half_orders=old.spec.half_orders or spec.half_orders)
                 alt = old.alternatives + ((fault,) if fault != old.fault
                                           and fault not in old.alternatives else ())
                 merged[key] = DiagnosisFamily(spec2, old.fault, kinds,
                                               orders_[0] if len(orders_) == 1 else None,
-                                              orders_, alt, old.lines_hz, old.values)
+                                              orders_, alt, old.lines_hz,
+                                              old.impulsive and _impulsive(sig), old.values)
             else:
                 cat = catalogue(fr, n_balls, [(name, sig)], frame=frame, sensor_width=sensor_width,
                                 healthy=False,
@@ -789,7 +806,7 @@ def _diagnosis_families(fr, n_planets, n_balls, frame, harmonics, sensor_width,
                 merged[key] = DiagnosisFamily(spec, fault, (kname,), order,
                                               (order,) if order is not None else (), (),
                                               tuple(ln.frequency for ln in cat.family(name)),
-                                              dict(values))
+                                              _impulsive(sig), dict(values))
     out = list(merged.values())
     out.append(DiagnosisFamily(FaultSpec("mesh", fr["f_mesh"], fr["bpfi_c"], 2, 2, extra=fixed,
                                          reference=True, slip=False), None, ()))

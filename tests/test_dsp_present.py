@@ -170,7 +170,7 @@ def test_the_waviness_order_is_estimated(order):
     lines = {hz: 25 for *_, hz in fam.spec.all_lines() if 0 < hz < F[-1]}
     res = assess_families(F, spectrum(lines), fams, tolerance=0.0, line_db=12.0)
     specs = {f.name: f.spec for f in fams.values()}
-    rows = _ranking(res, specs, fams, lambda b: {})
+    rows = _ranking(res, specs, fams, lambda b: {}, F[1] - F[0])
     got = [r for r in rows if r["present"]]
     assert [(r["fault"], r["kind"], r.get("order")) for r in got] == \
         [("outer", "outer_waviness", order)], [(r["family"], r["reason"]) for r in rows[:5]]
@@ -186,3 +186,57 @@ def test_the_waviness_order_is_estimated(order):
 def test_bad_line_threshold_is_refused(bad):
     with pytest.raises(ValueError, match="line_db"):
         assess_faults(F, spectrum({}), [A], line_db=bad)
+
+
+def test_one_peak_is_not_two_harmonics():
+    """A fundamental below the resolution puts its first harmonics on one bin
+    (|5 f_o^c - BPFI^c| = 0.4 Hz in 0.5 Hz bins): one standing peak, not two harmonics."""
+    s = FaultSpec("tiny", 0.05, 0.0, 3, 0, slip=False)   # k f within one bin of 0.125 Hz
+    got, res = present(spectrum({0.125: 30}), [s])
+    assert "tiny" not in got and res["tiny"].reason.startswith("1 of its harmonics")
+
+
+def test_the_harmonic_sum_test_holds_its_false_alarm_rate_and_finds_a_thin_comb():
+    from scipy.stats import gamma
+
+    from epicycle.dsp.bands import COMB_P, comb_test
+    s = FaultSpec("thin", 9.0, 0.0, 4, 0, slip=False, comb=40)
+    stats = []
+    for seed in range(400):
+        stat, thr, _ = comb_test(F, spectrum({}, seed=seed), s)
+        stats.append(stat)
+    # noise: Gamma(K, 1) (K the harmonics read: 40, the last one's median window inside)
+    k = 40
+    assert thr == pytest.approx(gamma.isf(COMB_P, k))
+    assert np.mean(stats) == pytest.approx(k, rel=0.05)
+    assert max(stats) < thr
+    # forty harmonics each 7 dB over the floor: none stands 12 dB, the sum passes
+    lines = {9.0 * j: 7 for j in range(1, 41)}
+    got, res = present(spectrum(lines, seed=5), [s], comb=True)
+    assert "thin" in got and "sum of its 40 harmonics" in res["thin"].reason
+    got, _ = present(spectrum(lines, seed=5), [s])          # the test is opt-in
+    assert "thin" not in got
+    # the same lines in the healthy reference: nothing rises, nothing is present
+    got, _ = present(spectrum(lines, seed=5), [s], comb=True,
+                     reference=(F, spectrum(lines, seed=6)))
+    assert "thin" not in got
+
+
+def test_a_distributed_fault_in_the_signal_s_own_lines_is_read_from_the_raw_spectrum():
+    """Outer waviness puts its lines in the signal itself (the carrier IAS), which the
+    squared envelope of the prediction residual may not show: with a reference the raw
+    spectrum is read too, and the entry says so; the same lines in the reference are the
+    healthy machine's, and nothing is present."""
+    from epicycle.diagnose import assess_families
+    fams = {f.name: f for f in diagnosis_families(FREQS, 3, 8)}
+    fam = fams["outer_waviness_12"]
+    lines = {hz: 25 for *_, hz in fam.spec.all_lines() if 0 < hz < F[-1]}
+    healthy = spectrum({}, seed=7)
+    kw = dict(tolerance=0.0, line_db=12.0)
+    res = assess_families(F, spectrum({}, seed=2), fams, reference=(F, healthy),
+                          raw=(spectrum(lines, seed=3), spectrum({}, seed=4)), **kw)
+    got = [(r.fault, r.spectrum) for r in res if r.present]
+    assert got == [("outer_waviness_12", "raw")], got
+    res = assess_families(F, spectrum({}, seed=2), fams, reference=(F, healthy),
+                          raw=(spectrum(lines, seed=3), spectrum(lines, seed=4)), **kw)
+    assert not any(r.present for r in res)
