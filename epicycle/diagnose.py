@@ -610,7 +610,7 @@ def assess_families(f, amplitude, families: dict, *, reference=None, raw=None, *
         first = [found.get(a.fault, a) for a in first]
         raw_bins = {p.fault: _line_bins(p, df, families.get(p.fault)) for p in found.values()}
         for fam in ordered:
-            if fam.impulsive:
+            if fam.impulsive or not _may_stand(f, a_raw, ref_raw, fam.spec, raw_cache, kw):
                 continue
             b = _order(f, a_raw, base_specs, fam, (f, ref_raw), raw_cache, kw, df, raw_bins,
                        set(), raw_spectrum=True)
@@ -641,6 +641,29 @@ def assess_families(f, amplitude, families: dict, *, reference=None, raw=None, *
                             "may be that fault's mixing)")
     out.sort(key=lambda r: r.score, reverse=True)
     return out
+
+
+def _may_stand(f, amplitude, ref, spec, cache, kw) -> bool:
+    """Whether one of the family's harmonics stands ``line_db`` over its median and the
+    reference's level there: without one it cannot be present (both of the rule's
+    patterns need a standing harmonic), so its joint assessment is skipped (a cost, not a
+    verdict: the raw spectrum's ~90 orders on a record that has none).  The metrics go
+    into ``cache`` as :func:`~epicycle.dsp.bands.assess_faults` keys them."""
+    from epicycle.dsp.bands import LINE_DB, REFERENCE_DB, band_metrics
+    tol = kw.get("tolerance", 0.02)
+    key = (spec, tol, kw.get("median_width_hz"))
+    if key not in cache:
+        cache[key] = band_metrics(f, amplitude, spec, median_width_hz=kw.get("median_width_hz"),
+                                  tolerance=tol if spec.slip else 0.0)
+    line_db = kw.get("line_db", LINE_DB)
+    gain = 10 ** (kw.get("reference_db", REFERENCE_DB) / 20)
+    df = f[1] - f[0]
+    for b in cache[key]:
+        if b.mod == 0 and b.ratio_db >= line_db:
+            j = int(round(b.peak_hz / df))
+            if j < 1 or j >= ref.size - 1 or b.peak >= gain * float(np.max(ref[j - 1:j + 2])):
+                return True
+    return False
 
 
 def _order(f, amplitude, base_specs, fam, reference, cache, kw, df, present_bins,

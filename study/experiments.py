@@ -33,7 +33,7 @@
     potential-energy mesh and a root crack of depth ratio 0.8 (docs/results.md): the
     crack family's share of the IAS difference and what ``diagnose --gearbox`` marks.
 
-``python -m epicycle.study.experiments severity [-o DIR] [--duration S]``
+``python -m epicycle.study.experiments severity [-o DIR] [--duration S] [--seeds N]``
     The severity estimate (``epicycle diagnose --severity``, :mod:`epicycle.severity`)
     on records whose size is known: every single kind of the study at a size between the
     calibration's grid values, on the carrier IAS and the fixed sensor at 0 and +10 dB
@@ -622,6 +622,8 @@ def main(argv=None) -> int:
                                            "cracks", "severity"])
     ap.add_argument("--duration", type=float, default=8.0,
                     help="severity: record length, s")
+    ap.add_argument("--seeds", type=int, default=10,
+                    help="severity: noise realisations per cell")
     ap.add_argument("--results", help="shifts: a study's results/ folder to read")
     ap.add_argument("-o", "--output", default="experiments", help="output folder")
     ap.add_argument("--workers", type=int, default=2)
@@ -650,7 +652,11 @@ def main(argv=None) -> int:
             print(f"experiments: error: --duration {args.duration!r} must be in [1, 60] s",
                   file=sys.stderr)
             return 2
-        severity(out, workers=args.workers, duration=args.duration)
+        if not 1 <= args.seeds <= 1000:
+            print(f"experiments: error: --seeds {args.seeds!r} must be in 1..1000",
+                  file=sys.stderr)
+            return 2
+        severity(out, workers=args.workers, duration=args.duration, seeds=args.seeds)
         return 0
     if args.experiment == "shifts":
         shifts(out, workers=args.workers, results=Path(args.results) if args.results else None)
