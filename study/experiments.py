@@ -472,8 +472,10 @@ def _truth_family(families, table):
     kind = features.get(table["kind"])
     where = kind.location if kind.target == "bearing" else f"{table['gear']}_tooth"
     for fam in families.values():
+        # a kind that shares a family without orders (inner waviness: the inner race's
+        # k BPFI^c for every order) is that family
         if table["kind"] in fam.kinds and fam.fault == where and (
-                "order" not in table or int(table["order"]) in fam.orders):
+                not fam.searched or int(table["order"]) in fam.orders):
             return fam
     raise ValueError(f"no diagnosis family for {table}")
 
@@ -530,6 +532,11 @@ def severity(out: Path, workers: int = 2, duration: float = 8.0, snrs=(0.0, 10.0
                 sensor_width=sensor_width(healthy.data))}
             fam = _truth_family(fams, table)
             lines = [v for v in fam.lines_hz if v < 1000.0]
+            if fam.kinds[0] != kind:
+                # the family is sized as its first kind (an inner spall's depth): no
+                # estimate of this kind's size to compare with the truth
+                row[channel] = f"sized as {fam.kinds[0]}"
+                continue
             for snr in snrs:
                 sigma = math.sqrt(float(np.mean(h ** 2)) / 10 ** (snr / 10))
                 cell = {"diagnosed": [], "given": [], "healthy": []}
@@ -590,6 +597,10 @@ def severity(out: Path, workers: int = 2, duration: float = 8.0, snrs=(0.0, 10.0
           f"{t_sim:.0f} s, calibration and estimates {t_diag:.0f} s.", "",
           "| fault | reading | " + " | ".join(heads) + " |", "|---|---|" + "---|" * len(heads)]
     for r in rows.values():
+        if any(h not in r for h in heads):
+            md.append(f"| {r['label']} | - | " + " | ".join(
+                r.get(c, "") for c, _ in LOOP_CHANNELS for _ in snrs) + " |")
+            continue
         for name in ("diagnosed", "given"):
             md.append(f"| {r['label']} | {name} | "
                       + " | ".join(summary(r[h][name], r["truth"]) for h in heads) + " |")
