@@ -730,9 +730,11 @@ def _ranking(ranking, specs, families, line, df) -> list:
         # order whose confirming lines sit nearest their own positions, in whole bins (the
         # slip search lets a neighbouring order's comb reach the true order's lines:
         # |9 f_o^c - BPFI^c| is 0.4 Hz from |14 f_o^c - 2 BPFI^c|, 3 bins of an 8 s
-        # record, within the 2 % slip of a 32 Hz line); then the score
+        # record, within the 2 % slip of a 32 Hz line); then the order that confirms
+        # more lines (order 28 of a ball waviness stands on every other line of order
+        # 14's, a sub-lattice of them); then the score
         return (row["present"], "order" in row, -round(offsets.get(row["family"], 0.0)),
-                row["score"])
+                len(row["confirming"]), row["score"])
 
     offsets = {}
     for r in ranking:

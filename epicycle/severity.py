@@ -275,6 +275,9 @@ def estimate(sc, family, *, signal_power: float, signal_variance: float, lines: 
                        "load_torque": sc.data["operating"]["load_torque"]},
            "note": spec.note, "calibration": [c[2] for c in curve]}
     out["assumes"].pop(spec.key)
+    if len(family.kinds) > 1:
+        out["note"] += (f"; the family's lines are also {', '.join(family.kinds[1:])}'s: sized "
+                        f"as {kind.name}")
     if refused:
         out["left_out"] = [{"value": s, "reason": r} for s, r in refused]
     top = _rising(powers)

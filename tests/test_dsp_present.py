@@ -240,3 +240,24 @@ def test_a_distributed_fault_in_the_signal_s_own_lines_is_read_from_the_raw_spec
     res = assess_families(F, spectrum({}, seed=2), fams, reference=(F, healthy),
                           raw=(spectrum(lines, seed=3), spectrum(lines, seed=4)), **kw)
     assert not any(r.present for r in res)
+
+
+def test_the_healthy_machine_s_lines_give_way_to_a_stronger_distributed_fault():
+    """The inner race's k BPFI^c are the bearing's varying-compliance lines, which a wavy
+    ball raises too: beside a ball waviness present with a higher score the inner family
+    is not named; alone, with the same lines, it is."""
+    from epicycle.diagnose import assess_families
+    fams = {f.name: f for f in diagnosis_families(FREQS, 3, 8)}
+    ball = {hz: 30 for *_, hz in fams["ball_waviness_14"].spec.all_lines() if 0 < hz < F[-1]}
+    inner = {k * FREQS["bpfi_c"]: 14 for k in (2, 3)}
+    kw = dict(tolerance=0.0, line_db=12.0, reference=(F, spectrum({}, seed=9)))
+    from epicycle.diagnose import _ranking
+    res = assess_families(F, spectrum({**ball, **inner}, seed=8), fams, **kw)
+    got = {r.fault: r for r in res}
+    rows = _ranking(res, {f.name: f.spec for f in fams.values()}, fams, lambda b: {}, DF)
+    assert [(r["kind"], r.get("order")) for r in rows if r["present"]] == \
+        [("ball_waviness", 14)]
+    assert not got["inner_spall"].present
+    assert "varying-compliance" in got["inner_spall"].reason
+    res = assess_families(F, spectrum(inner, seed=8), fams, **kw)
+    assert [r.fault for r in res if r.present] == ["inner_spall"]
