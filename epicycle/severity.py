@@ -216,7 +216,7 @@ def _grid(kind, spec, sc, values, fs, n, f_c):
 
 def estimate(sc, family, *, signal_power: float, signal_variance: float, lines: dict,
              feature, fs: float, n: int, f_c: float, channel: str,
-             progress: bool = True) -> dict:
+             progress: bool = True, kind: str | None = None) -> dict:
     """The severity entry of one present family (module docstring).
 
     Parameters
@@ -235,9 +235,14 @@ def estimate(sc, family, *, signal_power: float, signal_variance: float, lines: 
     fs, n, f_c, channel
         The record's sampling rate (Hz), length, carrier speed (Hz) and the simulated
         channel it corresponds to.
+    kind : str, optional
+        Which of the family's kinds to size (default its first; several kinds make the
+        lines of some families: an eccentric planet's and a cracked planet tooth's).
     """
     from epicycle.model import features
-    kind = features.get(family.kinds[0])
+    if kind is not None and kind not in family.kinds:
+        raise ValueError(f"kind = {kind!r} is not one of the family's kinds {family.kinds}")
+    kind = features.get(kind or family.kinds[0])
     spec = kind.severity_spec(sc.data)
     if spec is None:
         return {"key": None, "reason": f"fault kind {kind.name!r} declares no severity "
@@ -276,8 +281,9 @@ def estimate(sc, family, *, signal_power: float, signal_variance: float, lines: 
            "note": spec.note, "calibration": [c[2] for c in curve]}
     out["assumes"].pop(spec.key)
     if len(family.kinds) > 1:
-        out["note"] += (f"; the family's lines are also {', '.join(family.kinds[1:])}'s: sized "
-                        f"as {kind.name}")
+        others = [k for k in family.kinds if k != kind.name]
+        out["note"] += (f"; the family's lines are also {', '.join(others)}'s: sized as "
+                        f"{kind.name}")
     if refused:
         out["left_out"] = [{"value": s, "reason": r} for s, r in refused]
     top = _rising(powers)
@@ -305,7 +311,7 @@ def estimate(sc, family, *, signal_power: float, signal_variance: float, lines: 
 
 def from_record(x, *, fs: float, sc, family, lines_hz, steps: dict, reference=None,
                 channel: str = "carrier_speed", f_c: float | None = None,
-                progress: bool = True) -> dict:
+                progress: bool = True, kind: str | None = None) -> dict:
     """The severity of ``family`` in the record ``x`` read at the lines ``lines_hz`` (Hz;
     e.g. the family's catalogue lines, :attr:`~epicycle.lines.DiagnosisFamily.lines_hz`),
     without a diagnosis deciding it is present: the record through the planetary
@@ -329,7 +335,7 @@ def from_record(x, *, fs: float, sc, family, lines_hz, steps: dict, reference=No
     return estimate(sc, family, signal_power=power, signal_variance=var,
                     lines={"record": lines, "nominal": lines}, feature=feature, fs=fs,
                     n=x.size, f_c=sc.frequencies["f_c"] if f_c is None else f_c,
-                    channel=channel, progress=progress)
+                    channel=channel, progress=progress, kind=kind)
 
 
 def _rising(powers) -> int:

@@ -474,7 +474,7 @@ def _truth_family(families, table):
     for fam in families.values():
         # a kind that shares a family without orders (inner waviness: the inner race's
         # k BPFI^c for every order) is that family
-        if table["kind"] in fam.kinds and fam.fault == where and (
+        if table["kind"] in fam.kinds and where in (fam.fault, *fam.alternatives) and (
                 not fam.searched or int(table["order"]) in fam.orders):
             return fam
     raise ValueError(f"no diagnosis family for {table}")
@@ -532,10 +532,10 @@ def severity(out: Path, workers: int = 2, duration: float = 8.0, snrs=(0.0, 10.0
                 sensor_width=sensor_width(healthy.data))}
             fam = _truth_family(fams, table)
             lines = [v for v in fam.lines_hz if v < 1000.0]
-            if fam.kinds[0] != kind:
-                # the family is sized as its first kind (an inner spall's depth): no
-                # estimate of this kind's size to compare with the truth
-                row[channel] = f"sized as {fam.kinds[0]}"
+            if kind != fam.kinds[0] and "order" in table and not fam.searched:
+                # the family has no order (inner waviness shares the inner race's
+                # k BPFI^c with the spall): a waviness cannot be calibrated without one
+                row[channel] = f"no order: sized as {fam.kinds[0]}"
                 continue
             for snr in snrs:
                 sigma = math.sqrt(float(np.mean(h ** 2)) / 10 ** (snr / 10))
@@ -556,6 +556,8 @@ def severity(out: Path, workers: int = 2, duration: float = 8.0, snrs=(0.0, 10.0
                     hit = next((e for e in r["ranking"] if e["present"] and kind in
                                 e.get("kinds", [e["kind"]])), None)
                     s = hit.get("severity") if hit else None
+                    if s is not None and s.get("kind") != kind:
+                        s = None   # sized as another kind of the family: not this size
                     cell["diagnosed"].append(None if s is None else
                                              {"estimate": s.get("estimate"),
                                               "interval": s.get("interval_95"),
@@ -563,7 +565,7 @@ def severity(out: Path, workers: int = 2, duration: float = 8.0, snrs=(0.0, 10.0
                     for name, sig in (("given", xs), ("healthy", hs)):
                         e = from_record(sig, fs=fs, sc=healthy, family=fam, lines_hz=lines,
                                         steps=default_steps(True), reference=hr,
-                                        channel=channel, progress=False)
+                                        channel=channel, progress=False, kind=kind)
                         cell[name].append({"estimate": e.get("estimate"),
                                            "interval": e.get("interval_95")})
                 row[f"{channel} {snr:g} dB"] = cell
