@@ -320,6 +320,20 @@ class FaultAssessment:
     lost: list = field(default_factory=list)
     bands: list = field(default_factory=list)
     reference: bool = False
+    spectrum: str = ""
+    """Which spectrum it was assessed in, as the caller labels it (the planetary
+    diagnosis: ``"envelope"`` or ``"raw"``)."""
+
+
+def rises_over(peak: float, hz: float, reference, reference_db: float = REFERENCE_DB) -> bool:
+    """The reference rule: a line of height ``peak`` at ``hz`` stands ``reference_db``
+    above the reference spectrum ``(f, a)`` there (its largest bin within one of ``hz``);
+    a line outside the reference's range passes."""
+    f_ref, a_ref = reference
+    j = int(round(hz / (f_ref[1] - f_ref[0])))
+    if j < 1 or j >= len(f_ref) - 1:
+        return True
+    return peak >= 10 ** (reference_db / 20) * float(np.max(a_ref[j - 1:j + 2]))
 
 
 def comb_test(f, amplitude, fs_: FaultSpec, *, exclude=(), reference=None,
@@ -341,7 +355,6 @@ def comb_test(f, amplitude, fs_: FaultSpec, *, exclude=(), reference=None,
     f = np.asarray(f, dtype=float)
     a = np.asarray(amplitude, dtype=float)
     df = f[1] - f[0]
-    gain = 10 ** (reference_db / 20)
     ex = set()
     for i in exclude:
         ex.update((i - 1, i, i + 1))
@@ -358,11 +371,8 @@ def comb_test(f, amplitude, fs_: FaultSpec, *, exclude=(), reference=None,
         if m <= 0:
             continue
         n += 1
-        if reference is not None:
-            f_r, a_r = reference
-            j = int(round(c / (f_r[1] - f_r[0])))
-            if a[i] < gain * float(np.max(a_r[max(j - 1, 0):j + 2])):
-                continue
+        if reference is not None and not rises_over(a[i], c, reference, reference_db):
+            continue
         r = a[i] / m
         total += np.log(2.0) * r * r
         if r >= 2.0:
@@ -427,15 +437,10 @@ def assess_faults(f, amplitude, faults, *, tolerance: float = 0.02,
         raise ValueError(f"fault names {names} must be unique")
     standing = {n: [b for b in metrics[n] if b.ratio_db >= line_db] for n in names}
     if reference is not None:
-        f_ref, a_ref = (np.asarray(v, dtype=float) for v in reference)
-        d_ref = f_ref[1] - f_ref[0]
-        gain = 10 ** (reference_db / 20)
+        reference = tuple(np.asarray(v, dtype=float) for v in reference)
 
         def above(b):
-            j = int(round(b.peak_hz / d_ref))
-            if j < 1 or j >= f_ref.size - 1:
-                return True
-            return b.peak >= gain * float(np.max(a_ref[max(j - 1, 0):j + 2]))
+            return rises_over(b.peak, b.peak_hz, reference, reference_db)
 
         standing = {n: [b for b in v if above(b)] for n, v in standing.items()}
     else:

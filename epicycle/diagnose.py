@@ -474,16 +474,16 @@ def _severities(out, ranking, families, res, raw, steps, sc, f_c, fs, n, channel
         a = by_name[row["family"]]
         rec = [b.peak_hz for b in a.confirming]
         nominal = [b.centre_hz for b in a.confirming]
-        in_raw = getattr(a, "spectrum", "envelope") == "raw"
+        in_raw = a.spectrum == "raw"
         spectrum = raw_spectrum if in_raw else envelope_spectrum
-        power, var, _ = line_power(res.frequencies, raw[0] if in_raw else res.squared_spectrum,
-                                   rec)
+        power, var, n_lines = line_power(res.frequencies,
+                                         raw[0] if in_raw else res.squared_spectrum, rec)
 
         def feature(x, nominal=nominal, spectrum=spectrum):
             return line_power(*spectrum(x), nominal)
 
         row["severity"] = estimate(sc, fam, signal_power=power, signal_variance=var,
-                                   lines={"record": rec, "nominal": nominal}, feature=feature,
+                                   n_lines=n_lines, feature=feature,
                                    fs=fs, n=n, f_c=f_c, channel=channel, progress=progress)
 
 
@@ -552,9 +552,9 @@ def assess_families(f, amplitude, families: dict, *, reference=None, raw=None, *
     fixed = [fam for fam in families.values() if fam not in ordered]
     base_specs = [fam.spec for fam in fixed]
     cache: dict = {}
-    # the harmonic-sum test (a crack's thin comb of the signal's own lines) is a test of
-    # the raw spectrum: in the envelope a spall's dense mixing products pass it for any
-    # comb (measured: a ring crack's, beside every outer spall)
+    # no harmonic-sum test here (comb=False): it is a test of the raw spectrum; in the
+    # envelope a spall's dense mixing products pass it for most combs (measured: a ring
+    # crack's, beside every outer spall)
     first = assess_faults(f, amplitude, base_specs, reference=reference, metrics_cache=cache,
                           **kw)
     for a in first:
@@ -649,21 +649,16 @@ def _may_stand(f, amplitude, ref, spec, cache, kw) -> bool:
     patterns need a standing harmonic), so its joint assessment is skipped (a cost, not a
     verdict: the raw spectrum's ~90 orders on a record that has none).  The metrics go
     into ``cache`` as :func:`~epicycle.dsp.bands.assess_faults` keys them."""
-    from epicycle.dsp.bands import LINE_DB, REFERENCE_DB, band_metrics
+    from epicycle.dsp.bands import LINE_DB, REFERENCE_DB, band_metrics, rises_over
     tol = kw.get("tolerance", 0.02)
     key = (spec, tol, kw.get("median_width_hz"))
     if key not in cache:
         cache[key] = band_metrics(f, amplitude, spec, median_width_hz=kw.get("median_width_hz"),
                                   tolerance=tol if spec.slip else 0.0)
     line_db = kw.get("line_db", LINE_DB)
-    gain = 10 ** (kw.get("reference_db", REFERENCE_DB) / 20)
-    df = f[1] - f[0]
-    for b in cache[key]:
-        if b.mod == 0 and b.ratio_db >= line_db:
-            j = int(round(b.peak_hz / df))
-            if j < 1 or j >= ref.size - 1 or b.peak >= gain * float(np.max(ref[j - 1:j + 2])):
-                return True
-    return False
+    return any(b.mod == 0 and b.ratio_db >= line_db
+               and rises_over(b.peak, b.peak_hz, (f, ref), kw.get("reference_db", REFERENCE_DB))
+               for b in cache[key])
 
 
 def _order(f, amplitude, base_specs, fam, reference, cache, kw, df, present_bins,
@@ -709,7 +704,7 @@ def _ranking(ranking, specs, families, line, df) -> list:
                "kind": fam.kinds[0] if fam else None,
                "score": round(r.score, 3), "frequency_hz": round(r.frequency_hz, 4),
                "detected": r.detected, "present": r.present, "reason": r.reason,
-               "spectrum": getattr(r, "spectrum", "envelope"),
+               "spectrum": r.spectrum or "envelope",
                "confirming": [line(b) for b in r.confirming],
                "expected_hz": specs[r.fault].frequency}
         if fam and len(fam.kinds) > 1:

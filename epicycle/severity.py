@@ -175,15 +175,15 @@ def _key(data: dict, variant_key: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:24]
 
 
-def _run(data: dict, source: str, progress) -> Path:
-    """The cached result file of a calibration run (simulated when missing)."""
+def _run(sc) -> Path:
+    """The cached result file of a calibration run, the validated scenario ``sc``
+    (simulated when missing)."""
     from epicycle.codegen.variants import variant_name
     from epicycle.simulation import scenario as scn
     from epicycle.simulation.run import simulate
-    sc = scn.from_dict(data, source)
     _, vkey = variant_name(scn.options(sc))
     folder = calibration_dir()
-    path = folder / f"{_key(data, vkey)}.h5"
+    path = folder / f"{_key(sc.data, vkey)}.h5"
     if path.exists():
         return path
     folder.mkdir(parents=True, exist_ok=True)
@@ -198,23 +198,21 @@ def _run(data: dict, source: str, progress) -> Path:
 
 
 def _grid(kind, spec, sc, values, fs, n, f_c):
-    """``[(size, data)]`` of the grid values the scenario's rules take, and ``[(size,
-    reason)]`` of those they refuse."""
+    """``[(size, Scenario)]`` of the grid values the scenario's rules take (validated
+    once, here), and ``[(size, reason)]`` of those they refuse."""
     from epicycle.simulation import scenario as scn
     ok, refused = [], []
     for s in spec.grid:
         data = calibration_data(sc, calibration_table(kind, spec, values, s), fs=fs, n=n,
                                 f_c=f_c)
         try:
-            scn.validate(copy.deepcopy(data), "severity calibration")
+            ok.append((s, scn.from_dict(data, "severity calibration")))
         except ValueError as exc:
             refused.append((s, " ".join(str(exc).split(": ")[1:]) or str(exc)))
-            continue
-        ok.append((s, data))
     return ok, refused
 
 
-def estimate(sc, family, *, signal_power: float, signal_variance: float, lines: dict,
+def estimate(sc, family, *, signal_power: float, signal_variance: float, n_lines: int,
              feature, fs: float, n: int, f_c: float, channel: str,
              progress: bool = True, kind: str | None = None) -> dict:
     """The severity entry of one present family (module docstring).
@@ -226,12 +224,12 @@ def estimate(sc, family, *, signal_power: float, signal_variance: float, lines: 
     family : epicycle.lines.DiagnosisFamily
     signal_power, signal_variance : float
         The record's line power and its variance (:func:`line_power`).
-    lines : dict
-        ``{"record": [Hz], "nominal": [Hz]}``: the lines in the record (their peaks) and
-        where the calibration reads them (the catalogue's positions at ``f_c``).
+    n_lines : int
+        How many lines the record's power was read at.
     feature : callable
         ``feature(x) -> (power, variance, lines)`` of a calibration signal (the record's
-        pipeline with its fitted filter).
+        pipeline with its fitted filter, at where the calibration puts those lines: the
+        catalogue's positions at ``f_c``).
     fs, n, f_c, channel
         The record's sampling rate (Hz), length, carrier speed (Hz) and the simulated
         channel it corresponds to.
@@ -256,13 +254,16 @@ def estimate(sc, family, *, signal_power: float, signal_variance: float, lines: 
     if not grid:
         return {"key": spec.key, "unit": unit, "reason": "the scenario's rules refuse every "
                 f"calibration value of {spec.key}: " + "; ".join(r for _, r in refused)}
+    from epicycle.simulation import scenario as scn
     from epicycle.simulation.output import read_signal as read_result
-    runs = [(0.0, calibration_data(sc, None, fs=fs, n=n, f_c=f_c))] + grid
+    healthy = scn.from_dict(calibration_data(sc, None, fs=fs, n=n, f_c=f_c),
+                            "severity calibration")
+    runs = [(0.0, healthy)] + grid
     curve = []
     bar = _bar(len(runs), f"severity {family.name}", progress)
     try:
-        for s, data in runs:
-            path = _run(data, "severity calibration", progress)
+        for s, run_sc in runs:
+            path = _run(run_sc)
             _, x = read_result(path, channel)
             power, _, _ = feature(np.asarray(x, dtype=float))
             curve.append((float(s), float(power), str(path)))
@@ -273,7 +274,7 @@ def estimate(sc, family, *, signal_power: float, signal_variance: float, lines: 
     powers = [c[1] for c in curve]
     out = {"key": spec.key, "unit": unit, "kind": kind.name,
            "line_power": signal_power, "line_power_sigma": math.sqrt(max(signal_variance, 0.0)),
-           "lines": len(lines["record"]),
+           "lines": n_lines,
            "curve": [{"value": s, "line_power": p} for s, p in zip(sizes, powers)],
            "assumes": {**calibration_table(kind, spec, values, 0.0), "channel": channel,
                        "carrier_rpm": 60.0 * f_c,
@@ -326,14 +327,14 @@ def from_record(x, *, fs: float, sc, family, lines_hz, steps: dict, reference=No
     res = benchmark(x, fs=fs, lp=True, reference=reference, **steps)
     model = res.lp.model
     lines = [float(h) for h in lines_hz]
-    power, var, _ = line_power(res.frequencies, res.squared_spectrum, lines)
+    power, var, n_lines = line_power(res.frequencies, res.squared_spectrum, lines)
 
     def feature(y):
         r = benchmark(y, fs=fs, lp=lambda s: model.residual(s), **steps)
         return line_power(r.frequencies, r.squared_spectrum, lines)
 
     return estimate(sc, family, signal_power=power, signal_variance=var,
-                    lines={"record": lines, "nominal": lines}, feature=feature, fs=fs,
+                    n_lines=n_lines, feature=feature, fs=fs,
                     n=x.size, f_c=sc.frequencies["f_c"] if f_c is None else f_c,
                     channel=channel, progress=progress, kind=kind)
 
