@@ -75,6 +75,12 @@ LINE_DB = 20.0
 """A line stands when its peak is this far above its local median, dB (``present``)."""
 
 MEDIAN_BINS = 50
+SKIRT_BINS = 3
+"""Bins either side within which a stronger line's window skirt is looked for
+(:func:`comb_test`; a Hann window's main lobe is 2 bins wide each side)."""
+SKIRT = 10 ** (10 / 20)
+"""How much higher (10 dB, in amplitude) a bin near a harmonic must be for the harmonic
+to be read as its skirt (:func:`comb_test`)."""
 """The local median of a line is taken over +/- this many bins (the line's own +/- 1.5
 bins excluded)."""
 
@@ -323,6 +329,9 @@ class FaultAssessment:
     spectrum: str = ""
     """Which spectrum it was assessed in, as the caller labels it (the planetary
     diagnosis: ``"envelope"`` or ``"raw"``)."""
+    by_comb: bool = False
+    """Present by the harmonic-sum test alone (:func:`comb_test`): no two of its lines
+    stand, the sum of many weak ones does; the least specific of the verdicts."""
 
 
 def rises_over(peak: float, hz: float, reference, reference_db: float = REFERENCE_DB) -> bool:
@@ -349,6 +358,12 @@ def comb_test(f, amplitude, fs_: FaultSpec, *, exclude=(), reference=None,
     Harmonics within one bin of ``exclude`` (bins of the healthy machine's families) are
     left out of ``K``; with ``reference = (f, a)`` a harmonic adds only where it stands
     ``reference_db`` above the reference (within a bin), so a healthy line adds nothing.
+    A harmonic adds nothing where a bin within :data:`SKIRT_BINS` stands 10 dB over it: a
+    strong line's window skirt stands 25 dB over the median two bins away (measured: a
+    ball waviness's 56 dB line passed a ring crack's test on its skirt); under noise
+    alone this only drops terms from a Gamma(K, 1) sum, so the false-alarm probability
+    stays at most ``p`` (a stricter rule, the bin a peak of its own, lost a 0.15 sun
+    crack's weak lines to their noisy neighbours).
     ``lines``: :class:`BandMetric` of the harmonics that added and stand 6 dB or more over
     their median (the family's confirming lines when it passes)."""
     from scipy.stats import gamma
@@ -373,6 +388,8 @@ def comb_test(f, amplitude, fs_: FaultSpec, *, exclude=(), reference=None,
         n += 1
         if reference is not None and not rises_over(a[i], c, reference, reference_db):
             continue
+        if float(np.max(a[i - SKIRT_BINS:i + SKIRT_BINS + 1])) > SKIRT * a[i]:
+            continue   # the skirt of a stronger line beside it, not a line of its own
         r = a[i] / m
         total += np.log(2.0) * r * r
         if r >= 2.0:
@@ -482,8 +499,12 @@ def assess_faults(f, amplitude, faults, *, tolerance: float = 0.02,
         if fs_.reference:
             ref_bins |= {int(round(b.centre_hz / df)) for b in metrics[fs_.name]}
             ref_bins |= {int(round(b.peak_hz / df)) for b in metrics[fs_.name]}
-    combs = {fs_.name: comb_test(f, amplitude, fs_, exclude=ref_bins, reference=reference,
-                                 reference_db=reference_db)
+    # (the lines of other fault families are not left out: a crack's harmonics are its
+    # gear's eccentricity's too, and leaving out the lines that family owns lost a 0.15
+    # sun crack; a strong fault's lines on a comb are dealt with by the caller, as a
+    # verdict of the harmonic sum alone, FaultAssessment.by_comb)
+    combs = {fs_.name: comb_test(f, amplitude, fs_, exclude=ref_bins,
+                                 reference=reference, reference_db=reference_db)
              for fs_ in faults if comb and fs_.comb and not fs_.reference
              and not (fs_.needs_reference and reference is None)}
     out = []
@@ -513,7 +534,7 @@ def assess_faults(f, amplitude, faults, *, tolerance: float = 0.02,
         # the fundamental with both first sidebands: three lines at the family's own
         # spacing where other families' high harmonics are sparse
         pairs = 1 in pair_ks
-        present, reason = False, ""
+        present, reason, by_comb = False, "", False
         if fs_.reference:
             reason = "reference family (not a fault)"
         elif fs_.needs_reference and reference is None:
@@ -526,6 +547,7 @@ def assess_faults(f, amplitude, faults, *, tolerance: float = 0.02,
             reason = (f"the sum of its {fs_.comb} harmonics' powers over their local medians is "
                       f"{stat:.1f}, above {thr:.1f} (noise exceeds it with probability "
                       f"{COMB_P:g}); {len(lines)} of them stand 6 dB")
+            by_comb = True
         elif n_harm < 2 and not pairs:
             reason = (f"{n_harm} of its harmonics stand {line_db:g} dB above the local "
                       "median and are its own (2 needed, or the first with both first sidebands)")
@@ -537,7 +559,7 @@ def assess_faults(f, amplitude, faults, *, tolerance: float = 0.02,
                       + (f" and {len(used)} in pairs" if used else "")
                       if side or used else f"{n_harm} harmonics standing")
         out.append(FaultAssessment(n, score, first.peak_hz, score >= threshold_db, present,
-                                   reason, own, lost, bands, fs_.reference))
+                                   reason, own, lost, bands, fs_.reference, by_comb=by_comb))
     # parsimony from the line sets: a present family whose confirming lines all sit on
     # lines of another present family is not confirmed beside it (its evidence is the
     # other's too); when each one's confirming lines sit on the other's lines, the one

@@ -534,13 +534,14 @@ def assess_families(f, amplitude, families: dict, *, reference=None, raw=None, *
     frequencies: a distributed fault or a gear fault changes the signal's own lines (a
     waviness of order 14 on the outer race puts the strongest line of the carrier IAS at
     ``|14 f_o^c - 2 BPFI^c|``, 150 dB over the healthy record's, which the squared
-    envelope of the prediction residual shows 30 dB down among mesh sidebands), so each
-    stage is also run on the raw spectrum against the reference's, for the families that
-    are not impulsive (:attr:`~epicycle.lines.DiagnosisFamily.impulsive`: a spall's
-    power is in the envelope's modulation).  A family the envelope does not confirm is
-    present from the raw spectrum under the same rules, and only where stage 1 found
-    nothing in the envelope (no gear or distributed fault is claimed beside a present
-    spall); its entry says ``spectrum = "raw"``.
+    envelope of the prediction residual shows 30 dB down among mesh sidebands), so both
+    stages are also run on the raw spectrum against the reference's, for the families
+    that are not impulsive (:attr:`~epicycle.lines.DiagnosisFamily.impulsive`: a spall's
+    power is in the envelope's modulation), with the harmonic-sum test.  The rule between
+    the two spectra is :func:`_between`: a fault that makes impacts, present on the
+    envelope, keeps the raw spectrum's claims out; otherwise what the raw spectrum shows
+    present is taken (its entries say ``spectrum = "raw"``) and the envelope's other
+    claims, its mixing products, are not.
 
     Returns the assessments, best score first (an order's as its own family).
     """
@@ -550,15 +551,86 @@ def assess_families(f, amplitude, families: dict, *, reference=None, raw=None, *
     # order shares (an inner-race spall's lines are inner waviness's of any order) is not
     ordered = [fam for fam in families.values() if fam.searched]
     fixed = [fam for fam in families.values() if fam not in ordered]
+    # no harmonic-sum test in the envelope (comb=False): in the envelope a spall's dense
+    # mixing products pass it for most combs (measured: a ring crack's, beside every outer
+    # spall)
+    envelope = _stage(f, amplitude, families, fixed, ordered, reference, kw, df, raw=False)
+    if raw is None:
+        out = envelope
+    else:
+        a_raw, ref_raw = raw
+        in_raw = _stage(f, a_raw, families, fixed, ordered, (f, ref_raw), kw, df, raw=True)
+        out = _between(envelope, in_raw, families)
+    out.sort(key=lambda r: r.score, reverse=True)
+    return out
+
+
+def _between(envelope: list, in_raw: list, families: dict) -> list:
+    """The rule between the two spectra (:func:`assess_families`): one entry per family.
+
+    * a present family with a kind that makes impacts (a spall; the inner race's family
+      holds one) stands on the envelope: the envelope's verdicts are kept, and what the
+      raw spectrum shows beside it is not claimed (a spall changes the signal's own lines
+      too, and its impacts are what the envelope is for);
+    * otherwise, a family the raw spectrum shows present is a fault of the signal's own
+      lines (a distributed fault, a gear fault): the raw spectrum's verdicts are taken,
+      and a family the envelope alone confirmed is not claimed beside them (measured: at
+      +10 dB an outer waviness of order 14 makes envelope lines that the inner race's and
+      other orders' families read as theirs, its mixing products; before this rule the
+      raw spectrum was read only where the envelope confirmed nothing, and detection fell
+      with SNR, 0.90 at 0 dB to 0.23 at +10 dB);
+    * with nothing present in the raw spectrum, the envelope's verdicts stand.
+    """
+    env = {a.fault: a for a in envelope}
+    raw = {a.fault: a for a in in_raw}
+    impacts = [a for a in envelope if a.present and families.get(a.fault) is not None
+               and families[a.fault].impacts]
+    raw_present = [a for a in in_raw if a.present]
+    out = []
+    if impacts or not raw_present:
+        for name, a in env.items():
+            r = raw.get(name)
+            if impacts and r is not None and r.present and not a.present:
+                a.reason = (f"{a.reason}; its lines stand in the raw spectrum, but beside "
+                            f"{impacts[0].fault}, whose impacts the envelope confirms, they "
+                            "are not claimed")
+            out.append(a)
+        return out
+    names = ", ".join(a.fault for a in raw_present)
+    for name, a in env.items():
+        r = raw.get(name)
+        if r is not None and r.present:
+            out.append(r)
+            continue
+        if a.present:
+            a.present = False
+            a.reason = (f"confirmed by the envelope only, beside {names}, present in the raw "
+                        "spectrum: a fault of the signal's own lines, whose mixing products "
+                        "the envelope shows")
+        out.append(a)
+    for name, r in raw.items():   # an order assessed in the raw spectrum alone
+        if name not in env:
+            out.append(r)
+    return out
+
+
+def _stage(f, amplitude, families, fixed, ordered, reference, kw, df, *, raw: bool) -> list:
+    """Stages 1 and 2 of :func:`assess_families` in one spectrum (``raw``: the signal's
+    own amplitude spectrum, where only the families that do not make impacts can be
+    present and the harmonic-sum test is run), each entry tagged with its spectrum."""
+    tag = "raw" if raw else "envelope"
     base_specs = [fam.spec for fam in fixed]
     cache: dict = {}
-    # no harmonic-sum test here (comb=False): it is a test of the raw spectrum; in the
-    # envelope a spall's dense mixing products pass it for most combs (measured: a ring
-    # crack's, beside every outer spall)
     first = assess_faults(f, amplitude, base_specs, reference=reference, metrics_cache=cache,
-                          **kw)
+                          comb=raw, **kw)
     for a in first:
-        a.spectrum = "envelope"
+        a.spectrum = tag
+        fam = families.get(a.fault)
+        if raw and a.present and fam is not None and fam.impulsive:
+            a.present = False
+            a.reason = "its faults make impacts, which the envelope spectrum confirms"
+    if not raw:
+        _beside_impacts(first, families)
     present = [a for a in first if a.present]
     healthy = [] if reference is not None else [
         fam.spec.name for fam in fixed if fam.spec.needs_reference]
@@ -575,11 +647,32 @@ def assess_families(f, amplitude, families: dict, *, reference=None, raw=None, *
     # realisations on the 8 s carrier IAS at 0 dB, its own family scoring 34 dB to 12)
     unspecific = {a.fault: a for a in present
                   if families.get(a.fault) is not None and families[a.fault].spec.needs_reference}
-    specific_bins = {n: b for n, b in present_bins.items() if n not in unspecific}
+    # a family present by the harmonic-sum test alone (many weak lines on its comb) is
+    # weak evidence too: it does not keep a searched order out, and gives way to an order
+    # present with a higher score or in whose joint assessment it is no longer present
+    # (its comb's lines were the order's, or the order's mixing products: measured, a ball
+    # waviness of order 14 made the planet eccentricity's and the ring crack's tests pass
+    # on the raw IAS, scoring 3 and 2 dB to the order's 41, and the sun crack's on one
+    # unlisted 18 dB line)
+    by_comb = {a.fault: a for a in present if a.by_comb and a.fault not in unspecific}
+    specific_bins = {n: b for n, b in present_bins.items()
+                     if n not in unspecific and n not in by_comb}
     displaced, orders = {}, {}
     for fam in ordered:
-        a = _order(f, amplitude, base_specs, fam, reference, cache, kw, df, specific_bins,
-                   healthy_bins)
+        if raw and (fam.impulsive or not _may_stand(f, amplitude, reference[1], fam.spec,
+                                                     cache, kw)):
+            continue
+        a, joint = _order(f, amplitude, base_specs, fam, reference, cache, kw, df,
+                          specific_bins, healthy_bins, raw_spectrum=raw)
+        if a.present and by_comb:
+            kept = [n for n in by_comb if joint[n].present and by_comb[n].score >= a.score]
+            if kept:
+                a.present = False
+                a.reason = (f"stands beside {', '.join(kept)}, present by its harmonic sum "
+                            "with this order's lines left out of it, with a higher score")
+            else:
+                for n in by_comb:
+                    displaced.setdefault(n, (a.fault, "comb"))
         if a.present and unspecific:
             inside = next((n for n in unspecific if _inside(a, present_bins[n], df)), None)
             weaker = [n for n, u in unspecific.items() if u.score < a.score]
@@ -592,38 +685,21 @@ def assess_families(f, amplitude, families: dict, *, reference=None, raw=None, *
                             "score")
             else:
                 for n in weaker:
-                    displaced.setdefault(n, a.fault)
-        a.spectrum = "envelope"
+                    displaced.setdefault(n, (a.fault, "compliance"))
+        a.spectrum = tag
         orders[fam.name] = a
-    # the raw spectrum (docstring), where the envelope confirmed nothing: stage 1 there
-    # for the families that are not impulsive, then each order
-    if raw is not None and not present and not any(a.present for a in orders.values()):
-        raw_cache: dict = {}
-        a_raw, ref_raw = raw
-        found = {}
-        for a in assess_faults(f, a_raw, base_specs, reference=(f, ref_raw),
-                               metrics_cache=raw_cache, comb=True, **kw):
-            fam = families.get(a.fault)
-            if a.present and fam is not None and not fam.impulsive:
-                a.spectrum = "raw"
-                found[a.fault] = a
-        first = [found.get(a.fault, a) for a in first]
-        raw_bins = {p.fault: _line_bins(p, df, families.get(p.fault)) for p in found.values()}
-        for fam in ordered:
-            if fam.impulsive or not _may_stand(f, a_raw, ref_raw, fam.spec, raw_cache, kw):
-                continue
-            b = _order(f, a_raw, base_specs, fam, (f, ref_raw), raw_cache, kw, df, raw_bins,
-                       set(), raw_spectrum=True)
-            if b.present:
-                b.spectrum = "raw"
-                orders[fam.name] = b
     out = list(first) + list(orders.values())
-    for n, by in displaced.items():
-        u = unspecific[n]
+    for n, (by, why) in displaced.items():
+        if why == "comb":
+            u = by_comb[n]
+            u.reason = (f"{u.reason}; given way to {by}, a distributed fault present with a "
+                        "higher score whose lines and mixing products its comb reads")
+        else:
+            u = unspecific[n]
+            u.reason = (f"its lines (the healthy bearing's varying-compliance lines, which any "
+                        f"change of its stiffness raises) are explained by {by}, present with "
+                        "a higher score")
         u.present = False
-        u.reason = (f"its lines (the healthy bearing's varying-compliance lines, which any "
-                    f"change of its stiffness raises) are explained by {by}, present with a "
-                    "higher score")
     # one distributed fault at a time: beside the best present order of one kind, an order
     # of another kind is not claimed (a strong ball waviness of order 14 makes envelope
     # lines that an outer waviness of order 26-27 reads as its own: mixing products
@@ -639,8 +715,29 @@ def assess_families(f, amplitude, families: dict, *, reference=None, raw=None, *
                 a.reason = (f"stands beside {best.fault}, a distributed fault present with a "
                             "higher score: a second one is not claimed beside it (its lines "
                             "may be that fault's mixing)")
-    out.sort(key=lambda r: r.score, reverse=True)
     return out
+
+
+def _beside_impacts(first: list, families: dict) -> None:
+    """Parsimony in the envelope: beside a present family with a kind that makes impacts,
+    a present family with none and a lower score is not claimed.  A spall's impacts,
+    modulated by its race's and its planet's rotations, make envelope lines beyond the
+    ones its family lists (measured: an outer spall on the carrier IAS confirmed the
+    planet's eccentricity on its 4th-6th harmonics, 0.5 Hz from the spall's own
+    sidebands, in every realisation at 70 Hz and at +10 dB, the 1st-3rd not standing);
+    the same rule as stage 2's for a searched order."""
+    impacts = [a for a in first if a.present and families.get(a.fault) is not None
+               and families[a.fault].impacts]
+    if not impacts:
+        return
+    top = max(impacts, key=lambda a: a.score)
+    for a in first:
+        fam = families.get(a.fault)
+        if a.present and fam is not None and not fam.impacts and a.score < top.score:
+            a.present = False
+            a.reason = (f"stands beside {top.fault}, present with a higher score, whose "
+                        "impacts make envelope lines beyond its family's list: a second "
+                        "fault is not claimed beside it")
 
 
 def _may_stand(f, amplitude, ref, spec, cache, kw) -> bool:
@@ -663,10 +760,12 @@ def _may_stand(f, amplitude, ref, spec, cache, kw) -> bool:
 
 def _order(f, amplitude, base_specs, fam, reference, cache, kw, df, present_bins,
            healthy_bins, raw_spectrum=False):
-    """Stage 2 of :func:`assess_families` for one searched order in one spectrum."""
-    joint = assess_faults(f, amplitude, base_specs + [fam.spec], reference=reference,
-                          metrics_cache=cache, comb=raw_spectrum, **kw)
-    a = next(x for x in joint if x.fault == fam.spec.name)
+    """Stage 2 of :func:`assess_families` for one searched order in one spectrum: its
+    assessment and the joint assessment's (by family)."""
+    joint = {x.fault: x for x in assess_faults(f, amplitude, base_specs + [fam.spec],
+                                               reference=reference, metrics_cache=cache,
+                                               comb=raw_spectrum, **kw)}
+    a = joint[fam.spec.name]
     if a.present:
         by = next((p for p, bins in present_bins.items() if _inside(a, bins, df)), None)
         if by is not None:
@@ -686,7 +785,7 @@ def _order(f, amplitude, base_specs, fam, reference, cache, kw, df, present_bins
             a.present = False
             a.reason = ("its confirming lines are the healthy machine's too; give a healthy "
                         "reference to tell them apart")
-    return a
+    return a, joint
 
 
 def _ranking(ranking, specs, families, line, df) -> list:

@@ -585,6 +585,10 @@ class DiagnosisFamily:
     amplitude-like keys at a unit value): with a kind's :class:`SeveritySpec
     <epicycle.model.features.SeveritySpec>` the fault table a severity calibration
     simulates (:mod:`epicycle.severity`)."""
+    impacts: bool = False
+    """A kind of it makes impacts (the inner race's family holds the inner spall beside
+    the inner waviness): present on the envelope, it keeps the raw spectrum's claims out
+    (:func:`epicycle.diagnose.assess_families`)."""
 
     @property
     def name(self) -> str:
@@ -797,7 +801,8 @@ def _diagnosis_families(fr, n_planets, n_balls, frame, harmonics, sensor_width,
                 merged[key] = DiagnosisFamily(spec2, old.fault, kinds,
                                               orders_[0] if len(orders_) == 1 else None,
                                               orders_, alt, old.lines_hz,
-                                              old.impulsive and _impulsive(sig), old.values)
+                                              old.impulsive and _impulsive(sig), old.values,
+                                              old.impacts or _impulsive(sig))
             else:
                 cat = catalogue(fr, n_balls, [(name, sig)], frame=frame, sensor_width=sensor_width,
                                 healthy=False,
@@ -806,7 +811,7 @@ def _diagnosis_families(fr, n_planets, n_balls, frame, harmonics, sensor_width,
                 merged[key] = DiagnosisFamily(spec, fault, (kname,), order,
                                               (order,) if order is not None else (), (),
                                               tuple(ln.frequency for ln in cat.family(name)),
-                                              _impulsive(sig), dict(values))
+                                              _impulsive(sig), dict(values), _impulsive(sig))
     out = list(merged.values())
     out.append(DiagnosisFamily(FaultSpec("mesh", fr["f_mesh"], fr["bpfi_c"], 2, 2, extra=fixed,
                                          reference=True, slip=False), None, ()))
