@@ -154,6 +154,11 @@ class FaultSpec:
     many harmonics (a cracked tooth's short stiffness loss once per meeting) is also
     present when the sum of its harmonics' powers over their local medians beats noise
     at :data:`COMB_P` (:func:`comb_test`), though no two of them stand ``line_db``."""
+    comb_band: int = 0
+    """Harmonics per band of the harmonic-sum test (0: one band of all ``comb``): the
+    test is then also run band by band, each at ``COMB_P`` over the number of tests
+    (Bonferroni), so power gathered near a few mesh harmonics (the structure's
+    resonances) is not drowned by the many empty harmonics of the rest."""
 
     def modulations(self):
         """``[(frequency, sidebands, alone)]``: the first modulation, then ``extra``."""
@@ -364,6 +369,9 @@ def comb_test(f, amplitude, fs_: FaultSpec, *, exclude=(), reference=None,
     alone this only drops terms from a Gamma(K, 1) sum, so the false-alarm probability
     stays at most ``p`` (a stricter rule, the bin a peak of its own, lost a 0.15 sun
     crack's weak lines to their noisy neighbours).
+    With ``fs_.comb_band`` the sum is also taken band by band (harmonics ``1..band``,
+    ``band+1..2 band``, ...), every test at ``p`` over their number, and the test returned
+    is the one nearest to passing (its statistic over its threshold).
     ``lines``: :class:`BandMetric` of the harmonics that added and stand 6 dB or more over
     their median (the family's confirming lines when it passes)."""
     from scipy.stats import gamma
@@ -373,7 +381,7 @@ def comb_test(f, amplitude, fs_: FaultSpec, *, exclude=(), reference=None,
     ex = set()
     for i in exclude:
         ex.update((i - 1, i, i + 1))
-    total, n, lines = 0.0, 0, []
+    terms = []   # (k, its term or None where it does not count in K, its line or None)
     for k in range(1, fs_.comb + 1):
         c = k * fs_.frequency
         i = int(round(c / df))
@@ -385,19 +393,31 @@ def comb_test(f, amplitude, fs_: FaultSpec, *, exclude=(), reference=None,
         m = float(np.median(around))
         if m <= 0:
             continue
-        n += 1
         if reference is not None and not rises_over(a[i], c, reference, reference_db):
+            terms.append((k, 0.0, None))
             continue
         if float(np.max(a[i - SKIRT_BINS:i + SKIRT_BINS + 1])) > SKIRT * a[i]:
-            continue   # the skirt of a stronger line beside it, not a line of its own
+            terms.append((k, 0.0, None))   # the skirt of a stronger line beside it
+            continue
         r = a[i] / m
-        total += np.log(2.0) * r * r
-        if r >= 2.0:
-            lines.append(BandMetric(fs_.name, k, 0, c, float(f[i]), float(a[i]), m,
-                                    float(20 * np.log10(r))))
-    if n == 0:
+        line = (BandMetric(fs_.name, k, 0, c, float(f[i]), float(a[i]), m,
+                           float(20 * np.log10(r))) if r >= 2.0 else None)
+        terms.append((k, float(np.log(2.0) * r * r), line))
+    if not terms:
         return 0.0, float("inf"), []
-    return float(total), float(gamma.isf(p, n)), lines
+    band = fs_.comb_band if fs_.comb_band > 0 else len(terms)
+    groups = [terms]
+    if band < len(terms):
+        groups += [[t for t in terms if (t[0] - 1) // band == g]
+                   for g in range((fs_.comb - 1) // band + 1)]
+        groups = [g for g in groups if g]
+    p_each = p / len(groups)
+    best = None
+    for g in groups:
+        stat, thr = sum(t[1] for t in g), float(gamma.isf(p_each, len(g)))
+        if best is None or stat / thr > best[0] / best[1]:
+            best = (stat, thr, [t[2] for t in g if t[2] is not None])
+    return float(best[0]), best[1], best[2]
 
 
 def _distinct_lines(bands, df) -> int:

@@ -632,6 +632,14 @@ def _signature(kind, values, n_balls, harmonics):
             else kind.line_signature(values, n_balls))
 
 
+COMB_MESH_ORDERS = 16
+"""How far a tooth fault's harmonic-sum test reaches, in mesh orders: measured on the
+carrier IAS, a 0.3 planet crack's power (the record less its healthy twin) lies 14 % below
+2 f_mesh, 86 % at 2-15 f_mesh (the torsional modes it excites, 400-3200 Hz at a 210 Hz
+mesh); with the test banded by mesh order (``FaultSpec.comb_band``) reaching 16 orders
+found the planet and ring cracks at +10 dB that 2 orders missed (docs/results.md)."""
+
+
 def _family_spec(name, sig, fr, n_planets, n_balls, fixed, K, frame):
     """The :class:`~epicycle.dsp.bands.FaultSpec` of a line signature: the catalogue's
     primary lines of that signature (:func:`_fault_family`) in the DSP layer's terms."""
@@ -649,22 +657,25 @@ def _family_spec(name, sig, fr, n_planets, n_balls, fixed, K, frame):
         # rise over a healthy reference tells the fault, and it has no sidebands there
         carrier = frame == "fixed" and abs(gen - fr["f_c"]) < 1e-9 * fr["f_c"]
         # a stiffness loss over one tooth's engagement once per meeting: its power is
-        # spread thinly over the meeting rate's harmonics up to about the mesh frequency
-        # and beyond (a pulse a mesh period long), so the family also takes the
-        # harmonic-sum test over those below 2 f_mesh (dsp.bands.comb_test)
-        comb = max(K, int(2 * fr["f_mesh"] / rate)) \
+        # spread thinly over the meeting rate's harmonics up to the mesh frequency and
+        # far beyond (a pulse a mesh period long, exciting the structure's modes), so the
+        # family also takes the harmonic-sum test over those below COMB_MESH_ORDERS
+        # f_mesh, band by band of one mesh order (dsp.bands.comb_test)
+        comb = max(K, int(COMB_MESH_ORDERS * fr["f_mesh"] / rate)) \
             if getattr(sig, "planet_multiples", True) else 0
+        band = max(1, int(round(fr["f_mesh"] / rate))) if comb else 0
         if abs(rate - gen) > 1e-9 * gen:
             # the power at k N gen; the harmonics of gen between them as first sidebands
             return FaultSpec(name, rate, gen, K, 0 if carrier else 1,
                              extra=() if carrier else fixed, slip=False,
-                             needs_reference=carrier, comb=comb)
+                             needs_reference=carrier, comb=comb, comb_band=band)
         if carrier:
             # every line of it is a carrier harmonic, which the transfer path makes for
             # any fault on a planet: its positions cannot tell it (an eccentric ring seen
             # by a fixed sensor); not searched
             return None
-        return FaultSpec(name, gen, 0.0, 2 * K, 0, extra=fixed, slip=False, comb=comb)
+        return FaultSpec(name, gen, 0.0, 2 * K, 0, extra=fixed, slip=False, comb=comb,
+                         comb_band=band)
     cage = fr[_cage(sig, n_balls)]
     if sig.location == "inner":
         # fixed in the carrier frame: the healthy bearings' varying-compliance lines
@@ -794,6 +805,7 @@ def _diagnosis_families(fr, n_planets, n_balls, frame, harmonics, sensor_width,
                                                       "sidebands", "extra", "required",
                                                       "slip")},
                     comb=max(old.spec.comb, spec.comb),
+                    comb_band=max(old.spec.comb_band, spec.comb_band),
                     needs_reference=old.spec.needs_reference or spec.needs_reference,
                     half_orders=old.spec.half_orders or spec.half_orders)
                 alt = old.alternatives + ((fault,) if fault != old.fault
