@@ -599,7 +599,11 @@ def _between(envelope: list, in_raw: list, families: dict) -> list:
     names = ", ".join(a.fault for a in raw_present)
     for name, a in env.items():
         r = raw.get(name)
-        if r is not None and r.present:
+        fam = families.get(name)
+        if r is not None and (r.present or (not a.present and fam is not None
+                                            and not fam.impulsive)):
+            # present there, or its verdict there is the one that counts (why a family of
+            # the signal's own lines is not claimed beside what the raw spectrum shows)
             out.append(r)
             continue
         if a.present:

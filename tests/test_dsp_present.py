@@ -261,3 +261,114 @@ def test_the_healthy_machine_s_lines_give_way_to_a_stronger_distributed_fault():
     assert "varying-compliance" in got["inner_spall"].reason
     res = assess_families(F, spectrum(inner, seed=8), fams, **kw)
     assert [r.fault for r in res if r.present] == ["inner_spall"]
+
+
+def test_the_banded_harmonic_sum_holds_its_false_alarm_rate_and_finds_power_in_one_band():
+    """Banded (``comb_band``), the sum is also taken band by band, each at COMB_P over
+    the number of tests: on noise no test passes (400 realisations); nine harmonics of
+    one band 8 dB over the floor pass it, though the 40-harmonic sum does not."""
+    from epicycle.dsp.bands import comb_test
+    banded = FaultSpec("thin", 9.0, 0.0, 4, 0, slip=False, comb=40, comb_band=10)
+    whole = FaultSpec("thin", 9.0, 0.0, 4, 0, slip=False, comb=40)
+    for seed in range(400):
+        stat, thr, _ = comb_test(F, spectrum({}, seed=seed), banded)
+        assert stat < thr
+    lines = {9.0 * j: 8 for j in range(21, 30)}
+    a = spectrum(lines, seed=5)
+    stat, thr, found = comb_test(F, a, banded)
+    assert stat > thr and {b.k for b in found} <= set(range(21, 31))
+    stat, thr, _ = comb_test(F, a, whole)
+    assert stat < thr
+
+
+def test_a_stronger_line_s_window_skirt_is_not_a_harmonic():
+    """A 56 dB line two bins from each harmonic, its skirt 25 dB there (a Hann window's
+    side lobe): the harmonics add nothing; the same 25 dB on the harmonics' own bins
+    alone pass."""
+    from epicycle.dsp.bands import comb_test
+    s = FaultSpec("thin", 9.0, 0.0, 4, 0, slip=False, comb=20)
+    skirt = spectrum({}, seed=3)
+    own = skirt.copy()
+    for j in range(1, 21):
+        i = int(round(9.0 * j / DF))
+        skirt[i + 2] = 10 ** (56 / 20)
+        skirt[i] = own[i] = 10 ** (25 / 20)
+    stat, thr, _ = comb_test(F, skirt, s)
+    assert stat < thr
+    stat, thr, _ = comb_test(F, own, s)
+    assert stat > thr
+
+
+def _families():
+    return {f.name: f for f in diagnosis_families(FREQS, 3, 8)}
+
+
+def _lines(fam, db, top=None):
+    return {hz: db for *_, hz in fam.spec.all_lines() if 0 < hz < (top or F[-1])}
+
+
+def test_between_the_spectra_impacts_on_the_envelope_keep_the_raw_claims_out():
+    """An outer spall's impacts on the envelope and a waviness order's lines in the raw
+    spectrum: the spall is present, the order is not, and says why; the same raw lines
+    with an envelope that confirms only a family without impacts: the raw spectrum's
+    verdict is taken and the envelope's claim is not."""
+    from epicycle.diagnose import assess_families
+    fams = _families()
+    kw = dict(tolerance=0.0, line_db=12.0, reference=(F, spectrum({}, seed=9)))
+    wavy = _lines(fams["outer_waviness_12"], 25)
+    raw = (spectrum(wavy, seed=3), spectrum({}, seed=4))
+    spall = {k * FREQS["bpfo_c"] + l * FREQS["f_o_c"]: 25 for k in (1, 2, 3) for l in (-1, 0, 1)}
+    res = {r.fault: r for r in assess_families(F, spectrum(spall, seed=2), fams, raw=raw,
+                                               **kw)}
+    assert [n for n, r in res.items() if r.present] == ["outer_spall"]
+    assert "impacts" in res["outer_waviness_12"].reason
+    ecc = {k * FREQS["f_s_c"]: 25 for k in (1, 2, 3)}
+    res = {r.fault: r for r in assess_families(F, spectrum(ecc, seed=2), fams, raw=raw,
+                                               **kw)}
+    assert [(n, r.spectrum) for n, r in res.items() if r.present] == \
+        [("outer_waviness_12", "raw")]
+    assert "envelope only" in res["sun_eccentricity"].reason
+    # the control: the envelope's family alone, no raw lines, stands
+    res = assess_families(F, spectrum(ecc, seed=2), fams,
+                          raw=(spectrum({}, seed=3), spectrum({}, seed=4)), **kw)
+    assert [r.fault for r in res if r.present] == ["sun_eccentricity"]
+
+
+def test_beside_a_spall_a_family_without_impacts_is_not_claimed_on_the_envelope():
+    """The 4th-6th planet harmonics beside a strong outer spall (the measured case):
+    only the spall; the same harmonics alone are the planet's family."""
+    from epicycle.diagnose import assess_families
+    fams = _families()
+    kw = dict(tolerance=0.0, line_db=12.0, reference=(F, spectrum({}, seed=9)))
+    planet = {k * FREQS["f_o_c"]: 17 for k in (4, 5, 6)}
+    spall = {k * FREQS["bpfo_c"] + l * FREQS["f_o_c"]: 30 for k in (1, 2, 3, 4)
+             for l in (-1, 0, 1)}
+    res = {r.fault: r for r in assess_families(F, spectrum({**spall, **planet}, seed=2),
+                                               fams, **kw)}
+    assert [n for n, r in res.items() if r.present] == ["outer_spall"]
+    assert "impacts" in res["planet_eccentricity"].reason
+    res = assess_families(F, spectrum(planet, seed=2), fams, **kw)
+    assert [r.fault for r in res if r.present] == ["planet_eccentricity"]
+
+
+def test_a_harmonic_sum_verdict_gives_way_to_a_stronger_order():
+    """A ball waviness of order 14, strong in the raw spectrum, with weak lines on a
+    tooth crack's comb: the order is present and the comb's verdict gives way; the comb's
+    lines alone are the crack."""
+    from epicycle.diagnose import assess_families
+    fams = _families()
+    crack = fams["sun_tooth_crack"]
+    comb = {k * crack.spec.frequency: 11 for k in range(1, 12)}   # below line_db (12)
+    ball = _lines(fams["ball_waviness_14"], 30)
+    kw = dict(tolerance=0.0, line_db=12.0, reference=(F, spectrum({}, seed=9)))
+    env = spectrum({}, seed=2)
+    res = {r.fault: r for r in assess_families(
+        F, env, fams, raw=(spectrum({**comb, **ball}, seed=3), spectrum({}, seed=4)), **kw)}
+    got = [n for n, r in res.items() if r.present]
+    # (orders 14 and 28 of one kind: the ranking keeps the best, _ranking)
+    assert got and all(n.startswith("ball_waviness_") for n in got), got
+    assert not res["sun_tooth_crack"].present
+    assert "given way" in res["sun_tooth_crack"].reason, res["sun_tooth_crack"].reason
+    res = assess_families(F, env, fams, raw=(spectrum(comb, seed=3), spectrum({}, seed=4)),
+                          **kw)
+    assert [r.fault for r in res if r.present] == ["sun_tooth_crack"]
