@@ -44,6 +44,18 @@
     computation on the healthy twin (the size must come out 0) and on records that break
     an assumption (another spall width, another load).
 
+``python -m epicycle.study.experiments detectability --results SWEEP_DIR [-o DIR]``
+    What any detector could do on a detection sweep's records (``epicycle sweep`` with a
+    ``[detection]`` section; ``SWEEP_DIR`` its output folder): for each point and channel
+    the fault's whole effect ``d = x - h`` (the noise-free record less its healthy twin)
+    against white noise of the sweep's SNRs, as the deflection ``D^2 = sum(d^2) /
+    sigma^2`` of the clairvoyant detector (the one that knows ``d`` exactly and reads the
+    record less a reference with noise of its own: ``D^2 / 2``), and its probability of
+    detection at a false-alarm probability of 0.05, ``Q(z_0.05 - sqrt(D^2 / 2))``.  No
+    detector that does not know the waveform does better: where the bound is below 0.9
+    the issue's target cannot be met on that record.  Beside it the sweep's measured
+    ``pd`` (its ``detection.csv``).
+
 Each writes ``DIR/<name>.md`` (a Markdown table) and ``DIR/<name>.json``.
 """
 
@@ -614,6 +626,70 @@ def severity(out: Path, workers: int = 2, duration: float = 8.0, snrs=(0.0, 10.0
     return rows
 
 
+def detectability(out: Path, sweep: Path, pfa: float = 0.05) -> list:
+    """The clairvoyant bound on a detection sweep's records (module docstring)."""
+    import csv
+
+    import h5py
+    from scipy.stats import norm
+
+    from epicycle.simulation import scenario as scn
+
+    from .detection import twin
+    points = sorted((sweep / "points").glob("p*.toml"))
+    if not points:
+        raise ValueError(f"--results {sweep}: no points/p*.toml there (a detection sweep's "
+                         "output folder is needed)")
+    measured = {}
+    table = sweep / "detection.csv"
+    if table.exists():
+        with table.open() as fh:
+            for r in csv.DictReader(fh):
+                measured[(r["id"], r["kind"], r["channel"], float(r["snr_db"]))] = r
+    snrs = sorted({k[3] for k in measured}) or [-10.0, 0.0, 10.0]
+    z = norm.isf(pfa)
+    rows = []
+    for p in points:
+        sc = scn.load(p)
+        tid = f"h-{scn.from_dict(twin(sc.data), str(p)).content_hash[:10]}"
+        rec, hrec = sweep / "results" / f"{p.stem}.h5", sweep / "results" / f"{tid}.h5"
+        if not (rec.exists() and hrec.exists()):
+            continue
+        with h5py.File(rec) as fh:
+            # the channels a diagnosis reads (the sweep's own, or the IAS and the sensors)
+            channels = sorted(c for c in fh["signals"] if c == "carrier_speed"
+                              or c.startswith("sensor_"))
+        if measured:
+            channels = [c for c in channels if any(k[2] == c for k in measured)]
+        for ch in channels:
+            x, _ = _signal(rec, ch)
+            h, _ = _signal(hrec, ch)
+            x, h = x - x.mean(), h - h.mean()
+            d2 = float(np.sum((x - h) ** 2) / np.mean(h ** 2))   # at 0 dB
+            for f in sc.data["faults"]:
+                for snr in snrs:
+                    dd = d2 * 10 ** (snr / 10) / 2                   # noisy reference
+                    m = measured.get((p.stem, f["kind"], ch, snr), {})
+                    rows.append({"id": p.stem, "fault": " ".join(
+                        f"{k}={v}" for k, v in f.items() if k not in ("planet", "taper",
+                                                                      "start", "amp0")),
+                        "speed": sc.data["operating"]["outer_race_speed"], "channel": ch,
+                        "snr_db": snr, "deflection": dd,
+                        "pd_bound": float(norm.sf(z - np.sqrt(dd))),
+                        "pd": float(m["pd"]) if m.get("pd") not in (None, "") else None})
+    md = [f"Clairvoyant detection bound at PFA {pfa:g} (`python -m epicycle.study.experiments "
+          f"detectability --results {sweep}`): deflection D^2/2 of the record less a noisy "
+          "reference, the bound on PD, the sweep's measured PD.", "",
+          "| fault | speed | channel | SNR dB | D^2/2 | PD bound | PD measured |",
+          "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        md.append(f"| {r['fault']} | {r['speed']:g} | {r['channel']} | {r['snr_db']:g} | "
+                  f"{r['deflection']:.3g} | {r['pd_bound']:.3f} | "
+                  f"{'' if r['pd'] is None else format(r['pd'], '.2f')} |")
+    _write(out, "detectability", md, rows)
+    return rows
+
+
 def _signal(path, channel):
     import h5py
     with h5py.File(path) as fh:
@@ -632,12 +708,13 @@ def main(argv=None) -> int:
                                  description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("experiment", choices=["regulation", "omega", "diagnosis", "shifts",
-                                           "cracks", "severity"])
+                                           "cracks", "severity", "detectability"])
     ap.add_argument("--duration", type=float, default=8.0,
                     help="severity: record length, s")
     ap.add_argument("--seeds", type=int, default=10,
                     help="severity: noise realisations per cell")
-    ap.add_argument("--results", help="shifts: a study's results/ folder to read")
+    ap.add_argument("--results", help="shifts: a study's results/ folder to read; "
+                    "detectability: a detection sweep's output folder")
     ap.add_argument("-o", "--output", default="experiments", help="output folder")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--speed", type=float, default=LOOP_OPERATING["outer_race_speed"],
@@ -670,6 +747,17 @@ def main(argv=None) -> int:
                   file=sys.stderr)
             return 2
         severity(out, workers=args.workers, duration=args.duration, seeds=args.seeds)
+        return 0
+    if args.experiment == "detectability":
+        if not args.results or not Path(args.results).is_dir():
+            print(f"experiments: error: detectability needs --results SWEEP_DIR, a detection "
+                  f"sweep's output folder (got {args.results!r})", file=sys.stderr)
+            return 2
+        try:
+            detectability(out, Path(args.results))
+        except ValueError as exc:
+            print(f"experiments: error: {exc}", file=sys.stderr)
+            return 2
         return 0
     if args.experiment == "shifts":
         shifts(out, workers=args.workers, results=Path(args.results) if args.results else None)
