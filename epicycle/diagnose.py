@@ -63,13 +63,15 @@ class PlanetaryMachine(NamedTuple):
     """The planetary gearbox being diagnosed: its kinematic frequencies (Hz), planets,
     description, the fixed sensor's window width (rad: the scenario's first
     ``[[sensors]]`` entry, else :data:`epicycle.kinematics.SENSOR_WIDTH`) and the planet
-    bearing's balls."""
+    bearing's balls; with ``--gearbox`` its loaded scenario (read once: the severity's
+    calibration runs it)."""
 
     frequencies: dict
     planets: int
     description: str
     sensor_width: float
     n_balls: int
+    scenario: object = None
 
 
 def planetary_kinematics(path, meas, *, gearbox, teeth, bearing, geometry, planets,
@@ -82,7 +84,7 @@ def planetary_kinematics(path, meas, *, gearbox, teeth, bearing, geometry, plane
         if v is not None and not (v == v and 0 < v < 1e6):
             raise ValueError(f"--{name} {v!r} must be a positive speed below 1e6 rpm")
     from epicycle.kinematics import SENSOR_WIDTH
-    f_scenario = None
+    f_scenario = sc = None
     width = SENSOR_WIDTH
     if gearbox is not None:
         from epicycle.simulation import scenario as scn
@@ -137,7 +139,7 @@ def planetary_kinematics(path, meas, *, gearbox, teeth, bearing, geometry, plane
     if f_c is None:
         raise ValueError(f"{path} does not state the speed; give --carrier-rpm or --input-rpm")
     freqs = planetary_frequencies(f_c, zr, zp, d_ball, d_pitch, int(n_balls), alpha, z_sun=zs)
-    return PlanetaryMachine(freqs.as_dict(), n_planets, desc, width, int(n_balls))
+    return PlanetaryMachine(freqs.as_dict(), n_planets, desc, width, int(n_balls), sc)
 
 
 def _check_args(*, path, fs, rpm, geometry, tolerance, threshold_db, line_db, planets, frame,
@@ -355,7 +357,7 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
         if rpm is not None:
             raise ValueError("--rpm is the shaft speed of a fixed-axis bearing; for a planetary "
                              "gearbox give --carrier-rpm or --input-rpm")
-        freqs, n_planets, machine, width, n_balls = planetary_kinematics(
+        freqs, n_planets, machine, width, n_balls, gear_sc = planetary_kinematics(
             path, meas, gearbox=gearbox, teeth=teeth, bearing=bearing, geometry=geometry,
             planets=planets, input_rpm=input_rpm, carrier_rpm=carrier_rpm)
         from epicycle.lines import diagnosis_families
@@ -364,8 +366,6 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
         faults = [f.spec for f in families.values()]
         if severity:
             from epicycle.severity import calibration_channel as _channel
-            from epicycle.simulation import scenario as scn
-            gear_sc = scn.load(gearbox)
             sev_channel = _channel(gear_sc.data, meas.channel, calibration_channel, frame)
         characteristic = {k: freqs[k] for k in ("f_c", "f_o_c", "f_cg_c", "bpfi_c", "bpfo_c",
                                                 "bsf2_c", "f_s_c", "f_mesh")}
@@ -454,7 +454,8 @@ def _severities(out, ranking, families, res, raw, steps, sc, f_c, fs, n, channel
     filter the diagnosis fitted, the same steps), in the spectrum the entry was found in
     (an entry of the raw spectrum: the amplitude spectrum of the signal itself)."""
     from epicycle.dsp.envelope import amplitude_spectrum
-    from epicycle.severity import estimate, line_power
+    from epicycle.dsp.linepower import line_power
+    from epicycle.severity import estimate
     by_name = {a.fault: a for a in ranking}
     model = res.lp.model if res.lp is not None else None
 
