@@ -34,7 +34,8 @@ false alarms, ``pfa`` with its interval, ``only_truth``, and for a searched kind
 share of detections with the right order; ``detection-trials.json`` every trial's
 present kinds and orders.  ``detection.png``: detection against SNR per kind (pooled over the
 operating points), one panel per channel, with the intervals.  ``python -m
-epicycle.study.detection DETECTION.csv`` draws it again from a table.
+epicycle.study.detection DETECTION.csv`` draws it again from a table, ``--markdown``
+prints the pooled table (:func:`summary`).
 """
 
 from __future__ import annotations
@@ -255,6 +256,50 @@ def plot(rows: list, channels: list, path: Path, fault_axis: str | None = None) 
     return path
 
 
+def summary(rows: list, fault_axis: str | None = None) -> str:
+    """The pooled table of ``docs/results.md``: one row per fault (its kind and the keys
+    of its table that vary in the sweep), one column per channel and SNR, each cell
+    ``pd / pfa`` pooled over the other axes (the operating points), for a searched kind
+    ``(o x)`` the share of detections with the right order and ``[x]`` the share of
+    trials naming exactly the truth (``only_truth``)."""
+    by_kind = {}
+    for r in rows:
+        by_kind.setdefault(r["kind"], set()).add(r.get(fault_axis, "") if fault_axis else "")
+    cells, cols = {}, []
+    for r in rows:
+        val = r.get(fault_axis, "") if fault_axis else ""
+        label = (_fault_label(r["kind"], val, sorted(by_kind[r["kind"]])) if fault_axis
+                 else r["kind"])
+        col = (r["channel"], float(r["snr_db"]))
+        if col not in cols:
+            cols.append(col)
+        c = cells.setdefault(label, {}).setdefault(col, [0, 0, 0, 0, 0.0, 0.0, 0])
+        n, det = int(r["trials"]), int(r["detected"])
+        c[0] += n
+        c[1] += det
+        c[2] += int(r["twin_trials"])
+        c[3] += int(r["false_alarms"])
+        c[4] += float(r["only_truth"] or 0) * n
+        if r.get("order_right") not in (None, ""):
+            c[5] += float(r["order_right"]) * det
+            c[6] += det
+    head = [f"{ch} {snr:+g} dB" for ch, snr in cols]
+    out = ["| fault | " + " | ".join(head) + " |", "|---|" + "---|" * len(cols)]
+    for label in sorted(cells):
+        row = []
+        for col in cols:
+            c = cells[label].get(col)
+            if c is None or not c[0]:
+                row.append("")
+                continue
+            cell = f"{c[1] / c[0]:.2f} / {c[3] / c[2] if c[2] else float('nan'):.2f}"
+            if c[6]:
+                cell += f" (o {c[5] / c[6]:.2f})"
+            row.append(cell + f" [{c[4] / c[0]:.2f}]")
+        out.append(f"| {label} | " + " | ".join(row) + " |")
+    return "\n".join(out)
+
+
 def read(path: Path) -> list:
     """The rows of a ``detection.csv``."""
     with Path(path).open() as fh:
@@ -303,9 +348,20 @@ def run(spec: dict, points: list, twins: dict, results_dir: Path, out: Path, *,
 
 
 if __name__ == "__main__":
-    import sys
-    src = Path(sys.argv[1])
+    import argparse
+    ap = argparse.ArgumentParser(prog="python -m epicycle.study.detection",
+                                 description="draw detection.png again from a detection.csv, "
+                                 "or print its pooled table (--markdown)")
+    ap.add_argument("table", help="a detection.csv")
+    ap.add_argument("--markdown", action="store_true", help="print the pooled table")
+    args = ap.parse_args()
+    src = Path(args.table)
+    if not src.is_file():
+        ap.exit(2, f"python -m epicycle.study.detection: error: {src}: no such file\n")
     rows = read(src)
-    chans = list(dict.fromkeys(r["channel"] for r in rows))
     axis = next((k for k in (rows[0] if rows else {}) if k.startswith("faults[")), None)
-    print(plot(rows, chans, src.with_suffix(".png"), axis))
+    if args.markdown:
+        print(summary(rows, axis))
+    else:
+        chans = list(dict.fromkeys(r["channel"] for r in rows))
+        print(plot(rows, chans, src.with_suffix(".png"), axis))

@@ -102,3 +102,18 @@ def test_a_detection_sweep_end_to_end(tmp_path, capsys):
     import json
     trials = json.loads((out / "detection-trials.json").read_text())
     assert len(trials) == 2 and all(len(t["trials"]) == 2 for t in trials)
+
+
+def test_the_pooled_table_sums_trials_over_the_operating_points():
+    from epicycle.study.detection import summary
+    base = {"kind": "outer_waviness", "channel": "carrier_speed", "snr_db": "0.0",
+            "twin_trials": "10", "faults[0]": "kind=outer_waviness amp=8e-06"}
+    rows = [{**base, "trials": "10", "detected": "9", "false_alarms": "0", "only_truth": "0.9",
+             "order_right": "1.0"},
+            {**base, "trials": "10", "detected": "5", "false_alarms": "1", "only_truth": "0.3",
+             "order_right": "0.6"}]
+    md = summary(rows, "faults[0]").splitlines()
+    assert md[0] == "| fault | carrier_speed +0 dB |"
+    # 14 of 20 detected, 1 of 20 false alarms, order right in (9 + 3) / 14, only the truth
+    # in (9 + 3) / 20
+    assert md[2] == "| outer_waviness | 0.70 / 0.05 (o 0.86) [0.60] |"
