@@ -337,6 +337,9 @@ class FaultAssessment:
     by_comb: bool = False
     """Present by the harmonic-sum test alone (:func:`comb_test`): no two of its lines
     stand, the sum of many weak ones does; the least specific of the verdicts."""
+    detail: dict = field(default_factory=dict)
+    """What a caller's further test found (the planetary diagnosis's model-matched test:
+    its statistic, threshold and template), reported with the entry."""
 
 
 def rises_over(peak: float, hz: float, reference, reference_db: float = REFERENCE_DB) -> bool:

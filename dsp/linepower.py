@@ -15,6 +15,8 @@ a line.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 BACKGROUND_BINS = 25
@@ -77,3 +79,59 @@ def line_power(f, spectrum, lines_hz) -> tuple[float, float, int]:
         # spectrum are correlated (power correlation 1/4 at one bin): NOISE_CORRELATION
         var += NOISE_CORRELATION * (2.0 * max(excess, 0.0) * noise + len(own) * noise ** 2)
     return total, var, len(centres)
+
+
+TEMPLATE_BINS = 1000
+"""How many bins a model-matched test reads (:func:`matched_power_test`): those where the
+template's change of power is largest against the noise."""
+
+
+def noise_power(power, half_width: int = BACKGROUND_BINS):
+    """Each bin's noise power: the median of the ``2 half_width + 1`` bins around it over
+    :func:`expected_median` of as many unit exponentials (a line among them moves a
+    median little)."""
+    from scipy.ndimage import median_filter
+    p = np.asarray(power, dtype=float)
+    m = 2 * half_width + 1
+    return median_filter(p, size=m, mode="nearest") / expected_median(m)
+
+
+def matched_power_test(power, reference, change, healthy, *, bins: int = TEMPLATE_BINS):
+    """``(z, bins)``: a model-matched test of a power spectrum against a reference's.
+
+    ``change`` is the power a fault is predicted to add per bin (a simulated faulty record's
+    power spectrum less the healthy one's, ``healthy``: noise-free, the record's length and
+    rate); ``power`` and ``reference`` are the record's and its healthy reference's power
+    spectra (squared amplitude spectra, the same bins).  Per bin, the difference
+    ``P - R`` has under no fault mean 0 and variance ``v = 2 s^2 + 4 H s`` (``s`` the
+    noise power, the mean of the two spectra's :func:`noise_power`; ``H`` the healthy line power: a
+    line plus complex Gaussian noise, twice), times :data:`NOISE_CORRELATION` for a Hann
+    window's neighbouring bins; the statistic weights it by the predicted change,
+    ``z = sum(c (P - R) / v) / sqrt(NOISE_CORRELATION sum(c^2 / v))`` over the ``bins``
+    bins of largest ``c^2 / v``: about standard normal without the fault, and with it
+    centred on ``sqrt(sum(c^2 / v))`` times the fault's size relative to the template's
+    (power-domain matched filter: phase-free, so a record needs no common angular origin
+    with the simulation)."""
+    p = np.asarray(power, dtype=float)
+    r = np.asarray(reference, dtype=float)
+    c = np.asarray(change, dtype=float)
+    h = np.maximum(np.asarray(healthy, dtype=float), 0.0)
+    if not (p.shape == r.shape == c.shape == h.shape):
+        raise ValueError(f"power spectra of different lengths: {p.shape}, {r.shape}, "
+                         f"{c.shape}, {h.shape}")
+    # from both (a weight from one alone biases the difference), each's median read as
+    # an exponential's (the mean of two spectra is not exponential: its median is 21 %
+    # higher, which cost a quarter of the statistic)
+    s = 0.5 * (noise_power(p) + noise_power(r))
+    v = 2.0 * s ** 2 + 4.0 * h * s
+    ok = v > 0
+    score = np.zeros_like(c)
+    score[ok] = c[ok] ** 2 / v[ok]
+    score[0] = 0.0
+    k = min(int(bins), int(np.count_nonzero(score)))
+    if k == 0:
+        return 0.0, 0
+    idx = np.argpartition(score, -k)[-k:]
+    norm = math.sqrt(NOISE_CORRELATION * float(np.sum(score[idx])))
+    z = float(np.sum(c[idx] * (p[idx] - r[idx]) / v[idx])) / norm
+    return z, k

@@ -176,7 +176,8 @@ def cmd_diagnose(args) -> int:
                    line_db=args.line_db, figures=args.figures, gearbox=args.gearbox,
                    teeth=args.teeth, planets=args.planets, input_rpm=args.input_rpm,
                    carrier_rpm=args.carrier_rpm, frame=args.frame, reference=args.reference,
-                   severity=args.severity, calibration_channel=args.calibration_channel)
+                   severity=args.severity, calibration_channel=args.calibration_channel,
+                   matched=args.matched)
     if args.json:
         print(json.dumps(out, indent=1))
         return 0
@@ -189,6 +190,11 @@ def cmd_diagnose(args) -> int:
               f"{r['expected_hz']:9.2f}  {'yes' if r['present'] else 'no'}: {r['reason']}")
         if "severity" in r:
             print(f"{'':20s} severity: {_severity_text(r['severity'])}")
+    if "matched" in out:
+        m = out["matched"]
+        tests = ", ".join(f"{t['family']} ({t['kind']}) z = {t['z']:.1f}" for t in m["tests"])
+        print(f"model-matched tests (threshold {m.get('threshold', float('nan')):.2f}): "
+              f"{tests or m.get('reason', 'none')}")
     print(f"present: {', '.join(out['present']) or 'none'}")
     for f in out.get("figures", []):
         print(f"figure: {f}")
@@ -254,8 +260,13 @@ def _register_diagnose(sub):
                    help="planetary with --gearbox: estimate each present fault's size against "
                    "the gearbox simulated at the record's operating point (calibration runs "
                    "built on demand and cached; epicycle.severity)")
+    p.add_argument("--matched", action="store_true",
+                   help="planetary with --gearbox and --reference: where no family is present "
+                   "by its lines, test the tooth faults against the gearbox's simulated "
+                   "prediction of their power (template runs built on demand and cached)")
     p.add_argument("--calibration-channel", metavar="CHANNEL",
-                   help="with --severity: the simulated signal the record corresponds to "
+                   help="with --severity or --matched: the simulated signal the record "
+                   "corresponds to "
                    "(default: the record's channel name, else carrier_speed in the carrier "
                    "frame, else the scenario's one sensor)")
     p.add_argument("--figures", help="folder for the figures")

@@ -315,7 +315,7 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
              band="default", med=None, tolerance=0.02, threshold_db=DETECTION_DB,
              line_db=None, figures=None, gearbox=None, teeth=None, planets=None,
              input_rpm=None, carrier_rpm=None, frame=None, reference=None,
-             reference_channel=None, severity=False, calibration_channel=None,
+             reference_channel=None, severity=False, calibration_channel=None, matched=False,
              progress=True):
     """Run the pipeline on a file, score the candidate faults and say which are present.
 
@@ -328,8 +328,11 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
     (:func:`epicycle.dsp.peaks.check_resolution`).  With ``severity`` (a planetary
     diagnosis with ``gearbox``), each present entry gains a ``severity`` estimate
     (:mod:`epicycle.severity`: simulated at the record's operating point on
-    ``calibration_channel``, cached; ``progress`` reports the runs on stderr).  Returns a
-    dict (the ``--json`` output).
+    ``calibration_channel``, cached; ``progress`` reports the runs on stderr).  With
+    ``matched`` (a planetary diagnosis with ``gearbox`` and ``reference``), where no
+    family is present by its lines the tooth faults are also tested against the
+    simulator's prediction of their power (:func:`_matched`; the output's ``matched``
+    lists the tests).  Returns a dict (the ``--json`` output).
     """
     geometry = _check_args(path=path, fs=fs, rpm=rpm, geometry=geometry, tolerance=tolerance,
                            threshold_db=threshold_db, line_db=line_db, planets=planets,
@@ -342,9 +345,13 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
     if severity and not (planetary and gearbox is not None):
         raise ValueError("--severity needs --gearbox SCENARIO.toml: the size is read against "
                          "that machine simulated at the record's operating point")
-    if calibration_channel is not None and not severity:
+    if matched and not (planetary and gearbox is not None and reference is not None):
+        raise ValueError("--matched needs --gearbox SCENARIO.toml and --reference HEALTHY: the "
+                         "test reads the record less its reference against that machine "
+                         "simulated at the record's operating point")
+    if calibration_channel is not None and not (severity or matched):
         raise ValueError(f"--calibration-channel {calibration_channel!r} is used only with "
-                         "--severity")
+                         "--severity or --matched")
     if line_db is None:
         line_db = REFERENCE_LINE_DB if reference is not None else LINE_DB
     meas = read_signal(path, channel=channel)
@@ -401,7 +408,7 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
     res = benchmark(meas.signal, fs=fs, lp=True, reference=ref, **steps)
     kw = dict(tolerance=tolerance, threshold_db=threshold_db, line_db=line_db,
               reference=ref_spec)
-    raw = None
+    raw = matched_out = None
     if families:
         if rmeas is not None:   # the record's and the reference's own lines (assess_families)
             from epicycle.dsp.envelope import amplitude_spectrum
@@ -409,6 +416,10 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
                    amplitude_spectrum(rmeas.signal, fs=fs)[1])
         ranking = assess_families(res.frequencies, res.squared_spectrum, families, raw=raw,
                                   **kw)
+        if matched and raw is not None and not any(a.present for a in ranking):
+            matched_out = _matched(ranking, families, raw, gear_sc, freqs["f_c"], fs,
+                                   meas.signal.size, meas.channel, calibration_channel,
+                                   frame, progress)
     else:
         ranking = assess_faults(res.frequencies, res.squared_spectrum, faults, **kw)
     band = steps["band"]
@@ -428,6 +439,8 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
                             res.frequencies[1] - res.frequencies[0]),
         "timings_s": {k: round(v, 3) for k, v in res.timings.items()},
     }
+    if matched_out is not None:
+        out["matched"] = matched_out
     out["present"] = list(dict.fromkeys(r["fault"] for r in out["ranking"] if r["present"]))
     if severity:
         _severities(out, ranking, families, res, raw, steps, gear_sc, freqs["f_c"], fs,
@@ -444,6 +457,73 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
                                        ranking=ranking, title=f"{stem}: squared envelope spectrum",
                                        path=folder / f"{stem}_envelope.png",
                                        unit="squared-envelope amplitude"))]
+    return out
+
+
+MATCHED_P = 1e-3
+"""False-alarm probability of the model-matched stage as a whole (:func:`_matched`: the
+best of its few tests, run only where nothing is present by its lines; the line tests'
+1e-6 is for the ~90 families and orders each record is read for)."""
+
+
+def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, frame, progress):
+    """The model-matched test (``--matched``), where no family is present by its lines:
+    for each family whose power spreads thinly over many harmonics (``FaultSpec.comb``,
+    the tooth faults) and each of its kinds with a :class:`SeveritySpec
+    <epicycle.model.features.SeveritySpec>`, the simulator's prediction of what that
+    fault adds to the record's raw power spectrum (:func:`epicycle.severity.template`:
+    the gearbox at the record's carrier speed, rate and length, at the middle of the
+    kind's calibration grid, cached) against the record less its reference
+    (:func:`epicycle.dsp.linepower.matched_power_test`); the best test present when it
+    passes the normal quantile of :data:`MATCHED_P` over the number of tests.  Measured before
+    it was built (docs/results.md): a 0.3 planet crack on the carrier IAS at 0 dB, whose
+    lines no line-based test finds, stands 6.8 standard deviations over the healthy
+    record; a 0.15 crack 0.8-1.2, which no detector of its power can tell.  Returns what
+    was tested (for the output's ``matched``), or None where nothing could be."""
+    from scipy.stats import norm
+
+    from epicycle.dsp.linepower import matched_power_test
+    from epicycle.severity import calibration_channel, template
+    try:
+        channel = calibration_channel(sc.data, record_channel, given, frame)
+    except ValueError as exc:
+        return {"tests": [], "reason": f"not run: {exc}"}
+    p_rec, p_ref = raw[0] ** 2, raw[1] ** 2
+    tests, left = [], []
+    for fam in families.values():
+        if not fam.spec.comb or fam.impulsive:
+            continue
+        for kind in fam.kinds:
+            try:
+                t = template(sc, fam, kind, fs=fs, n=n, f_c=f_c, channel=channel,
+                             progress=progress)
+            except ValueError as exc:
+                left.append({"family": fam.name, "kind": kind, "reason": str(exc)})
+                continue
+            if t[0].shape != p_rec.shape:
+                left.append({"family": fam.name, "kind": kind, "reason": "the template run's "
+                             f"spectrum has {t[0].size} bins, the record's {p_rec.size}"})
+                continue
+            z, k = matched_power_test(p_rec, p_ref, t[0], t[1])
+            tests.append({"family": fam.name, "kind": kind, "z": round(z, 3), "bins": k,
+                          "template": {t[3]: t[2]}})
+    if not tests:
+        return {"tests": [], "left_out": left, "reason": "no template could be run"}
+    thr = float(norm.isf(MATCHED_P / len(tests)))
+    best = max(tests, key=lambda t: t["z"])
+    out = {"channel": channel, "threshold": round(thr, 3), "tests": tests}
+    if left:
+        out["left_out"] = left
+    if best["z"] > thr:
+        a = next(x for x in ranking if x.fault == best["family"])
+        a.present = True
+        a.spectrum = "matched"
+        a.reason = (f"the simulator's {best['kind']} at {best['template']} adds power that the "
+                    f"record less its reference shows: z = {best['z']:.1f} over {best['bins']} "
+                    f"bins, above {thr:.2f} (noise exceeds the best of {len(tests)} with "
+                    f"probability {MATCHED_P:g})")
+        a.detail = {"kind": best["kind"], "z": best["z"], "threshold": round(thr, 3),
+                    "template": best["template"]}
     return out
 
 
@@ -815,6 +895,9 @@ def _ranking(ranking, specs, families, line, df) -> list:
             row["kinds"] = list(fam.kinds)
         if fam and fam.alternatives:
             row["alternatives"] = list(fam.alternatives)
+        if r.detail:
+            row["matched"] = dict(r.detail)
+            row["kind"] = r.detail.get("kind", row["kind"])
         if fam and fam.order is not None:
             row["order"] = fam.order
         elif fam and fam.orders:

@@ -257,6 +257,40 @@ def estimate(sc, family, *, signal_power: float, signal_variance: float, n_lines
     return out
 
 
+def template(sc, family, kind: str, *, fs: float, n: int, f_c: float, channel: str,
+             progress: bool = True):
+    """``(change, healthy, size, key)``: what the kind ``kind`` of ``family`` is predicted to
+    add to the raw power spectrum of the record's channel (the calibration run at the
+    middle value ``size`` of the kind's :class:`SeveritySpec` grid, less the healthy
+    run; both cached like the severity's), and the healthy run's power spectrum: the
+    template of :func:`epicycle.dsp.linepower.matched_power_test`.  A ValueError naming
+    the rule where the kind declares no severity or the scenario's rules refuse the run
+    (a kind the scenario's variant does not carry)."""
+    from epicycle.dsp.envelope import amplitude_spectrum
+    from epicycle.model import features
+    from epicycle.simulation import scenario as scn
+    from epicycle.simulation.output import read_signal as read_result
+    k = features.get(kind)
+    spec = k.severity_spec(sc.data)
+    if spec is None:
+        raise ValueError(f"fault kind {kind!r} declares no severity (FeatureKind.severity)")
+    size = float(spec.grid[len(spec.grid) // 2])
+    fault = scn.from_dict(calibration_data(sc, calibration_table(k, spec, dict(family.values),
+                                                                 size),
+                                           fs=fs, n=n, f_c=f_c), "template run")
+    healthy = scn.from_dict(calibration_data(sc, None, fs=fs, n=n, f_c=f_c), "template run")
+    bar = _bar(2, f"template {family.name} ({kind})", progress)
+    spectra = []
+    try:
+        for run_sc in (fault, healthy):
+            _, x = read_result(_run(run_sc), channel)
+            spectra.append(amplitude_spectrum(np.asarray(x, dtype=float), fs=fs)[1] ** 2)
+            bar.update(1)
+    finally:
+        bar.close()
+    return spectra[0] - spectra[1], spectra[1], size, spec.key
+
+
 def from_record(x, *, fs: float, sc, family, lines_hz, steps: dict, reference=None,
                 channel: str = "carrier_speed", f_c: float | None = None,
                 progress: bool = True, kind: str | None = None) -> dict:

@@ -9,6 +9,7 @@ A sweep file with a ``[detection]`` section (:func:`parse`)::
     seeds = 10                    # noise realisations per record, channel and SNR
     channels = ["carrier_speed", "sensor_top"]   # default: the IAS and every sensor
     reference = true              # diagnose against a healthy reference record
+    matched = false               # also the model-matched test (diagnose --matched)
 
 * **truth**: each point's ``[[faults]]``: the kinds the diagnosis must name present;
 * **healthy twin**: the same point without its faults (same operating point, sensors and
@@ -46,8 +47,8 @@ from pathlib import Path
 
 import numpy as np
 
-DEFAULTS = {"snr_db": [-10.0, 0.0, 10.0], "seeds": 10, "reference": True}
-KEYS = ("snr_db", "seeds", "channels", "reference")
+DEFAULTS = {"snr_db": [-10.0, 0.0, 10.0], "seeds": 10, "reference": True, "matched": False}
+KEYS = ("snr_db", "seeds", "channels", "reference", "matched")
 
 
 def parse(section, source: str, base_sc) -> dict:
@@ -67,9 +68,12 @@ def parse(section, source: str, base_sc) -> dict:
     seeds = d["seeds"]
     if isinstance(seeds, bool) or not isinstance(seeds, int) or not 1 <= seeds <= 1000:
         raise ValueError(f"{source}: detection.seeds = {seeds!r} must be an integer in 1..1000")
-    if not isinstance(d["reference"], bool):
-        raise ValueError(f"{source}: detection.reference = {d['reference']!r} must be true or "
-                         "false")
+    for key in ("reference", "matched"):
+        if not isinstance(d[key], bool):
+            raise ValueError(f"{source}: detection.{key} = {d[key]!r} must be true or false")
+    if d["matched"] and not d["reference"]:
+        raise ValueError(f"{source}: detection.matched = true needs detection.reference = true "
+                         "(the model-matched test reads the record less its reference)")
     known = ["carrier_speed"] + [f"sensor_{s['name']}" for s in base_sc.data.get("sensors", [])]
     ch = d.get("channels", known)
     if not isinstance(ch, list) or not ch or not all(isinstance(c, str) for c in ch):
@@ -83,7 +87,7 @@ def parse(section, source: str, base_sc) -> dict:
                          f"{base_sc.data['simulation']['noise_snr_db']!r}: a detection sweep "
                          "adds its own noise (detection.snr_db); the base must be noise-free")
     return {"snr_db": [float(v) for v in snr], "seeds": seeds, "channels": ch,
-            "reference": d["reference"]}
+            "reference": d["reference"], "matched": d["matched"]}
 
 
 def twin(data: dict) -> dict:
@@ -110,7 +114,7 @@ def _frame(channel: str) -> str:
 
 
 def trials(record: str, twin_record: str, channel: str, gearbox_toml: str, snrs, seeds: int,
-           reference: bool, workdir: str, tag: str) -> list:
+           reference: bool, workdir: str, tag: str, matched: bool = False) -> list:
     """Every trial of one record on one channel: ``[{snr, seed, present: [kinds],
     orders: {kind: order}}]`` (a Dask task; module docstring)."""
     from epicycle.diagnose import diagnose
@@ -134,7 +138,8 @@ def trials(record: str, twin_record: str, channel: str, gearbox_toml: str, snrs,
             # the reference: the twin under another noise realisation
             np.save(hs, h + rng.normal(0.0, sigma, h.size))
             r = diagnose(xs, fs=fs, gearbox=gearbox, frame=_frame(channel),
-                         reference=hs if reference else None)
+                         reference=hs if reference else None, matched=matched,
+                         calibration_channel=channel if matched else None, progress=False)
             present = sorted({k for e in r["ranking"] if e["present"]
                               for k in e.get("kinds", [e["kind"]])})
             orders = {e["kind"]: e["order"] for e in r["ranking"]
@@ -327,7 +332,8 @@ def run(spec: dict, points: list, twins: dict, results_dir: Path, out: Path, *,
     with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                       dashboard_address=None) as cluster, Client(cluster) as client:
         futures = {client.submit(trials, *args, det["snr_db"], det["seeds"], det["reference"],
-                                 str(work / f"{rid}-{ch}"), f"{rid}-{ch}", pure=False): (rid, ch)
+                                 str(work / f"{rid}-{ch}"), f"{rid}-{ch}",
+                                 det.get("matched", False), pure=False): (rid, ch)
                    for (rid, ch), args in tasks.items()}
         bar = None
         if progress:

@@ -69,6 +69,8 @@ base = "{base}"
     ("seeds = 0", "detection.seeds"),
     ('channels = ["sensor_bottom"]', "not recorded by the base"),
     ("colour = 1", "detection.colour: unknown key"),
+    ('matched = "yes"', "detection.matched"),
+    ("matched = true\nreference = false", "needs detection.reference = true"),
 ])
 def test_bad_detection_sections_are_refused_in_one_line(tmp_path, capsys, detection, match):
     from conftest import ROOT

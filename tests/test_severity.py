@@ -84,8 +84,11 @@ def records(tmp_path_factory):
     healthy = sc("healthy", [])
     spall = sc("spall", [{"kind": "outer_spall", "planet": 1, "depth": 7e-6, "width": 0.05,
                           "taper": 0.5}])
+    crack = sc("crack", [{"kind": "tooth_crack", "gear": "planet", "planet": 1,
+                          "stiffness_loss": 0.3}])
     manifest = run_study([({"id": "healthy", "group": "h"}, healthy),
-                          ({"id": "spall", "group": "f"}, spall)], out, workers=2,
+                          ({"id": "spall", "group": "f"}, spall),
+                          ({"id": "crack", "group": "f"}, crack)], out, workers=2,
                          progress=False)
     assert all(v["status"] == "complete" for v in manifest.values()), manifest
     gearbox = out / "gearbox.toml"
@@ -93,13 +96,20 @@ def records(tmp_path_factory):
     return out, gearbox, healthy
 
 
+@pytest.fixture(scope="module")
+def cal_dir(tmp_path_factory):
+    """One calibration cache for the module's tests (the healthy run is shared)."""
+    return tmp_path_factory.mktemp("calibration")
+
+
 @pytest.mark.slow
 def test_a_spall_between_the_grid_values_is_sized_and_the_healthy_record_is_zero(
-        records, tmp_path, monkeypatch):
+        records, cal_dir, monkeypatch):
     from epicycle.diagnose import default_steps, diagnose
     from epicycle.lines import diagnosis_families
     from epicycle.simulation.output import read_signal
     out, gearbox, healthy = records
+    tmp_path = cal_dir / "spall"
     monkeypatch.setattr(sev, "calibration_dir", lambda: tmp_path / "cal")
     r = diagnose(out / "spall.h5", channel="carrier_speed", gearbox=gearbox,
                  reference=out / "healthy.h5", severity=True, progress=False)
@@ -172,3 +182,79 @@ def test_severity_needs_a_gearbox_and_a_known_channel(tmp_path, rng):
              "sensor_nowhere")
     assert p.returncode == 2 and "'sensor_nowhere'" in p.stderr and "records" in p.stderr
     assert "Traceback" not in p.stderr
+
+
+def test_the_matched_power_test_is_standard_normal_without_the_fault(rng):
+    """The statistic of :func:`epicycle.dsp.linepower.matched_power_test` on complex
+    Gaussian spectra with healthy lines: mean 0 and a spread of at most 1 without the
+    fault (300 draws); with it, near its predicted deflection; a template of other bins
+    (the wrong fault) reads the fault as nothing."""
+    from epicycle.dsp.linepower import NOISE_CORRELATION, matched_power_test
+    n = 4000
+    healthy = np.zeros(n)
+    healthy[100::300] = 50.0
+    change = np.zeros(n)
+    change[50::37] = 0.3
+    wrong = np.roll(change, 13)
+
+    def power(lines):
+        z = (rng.normal(size=n) + 1j * rng.normal(size=n)) / math.sqrt(2.0)
+        return np.abs(np.sqrt(lines) + z) ** 2
+
+    null = np.array([matched_power_test(power(healthy), power(healthy), change, healthy)[0]
+                     for _ in range(300)])
+    assert abs(null.mean()) < 0.15 and null.std() < 1.0
+    faulty = [matched_power_test(power(healthy + change), power(healthy), change, healthy)[0]
+              for _ in range(100)]
+    # the deflection sqrt(sum c^2 / v / NOISE_CORRELATION), v = 2 s^2 + 4 H s (s = 1)
+    expected = math.sqrt(np.sum(change ** 2 / (2 + 4 * healthy)) / NOISE_CORRELATION)
+    assert np.median(faulty) == pytest.approx(expected, rel=0.2)
+    other = [matched_power_test(power(healthy + change), power(healthy), wrong, healthy)[0]
+             for _ in range(100)]
+    assert abs(np.mean(other)) < 0.3
+
+
+@pytest.mark.slow
+def test_a_planet_crack_no_line_test_finds_is_found_by_the_model_matched_test(
+        records, cal_dir, monkeypatch):
+    """A 0.3 planet crack on the carrier IAS of a 2 s record at +10 dB SNR: no family is
+    present by its lines; ``--matched`` names the planet's family from the simulator's
+    template, the sun's and ring's templates stay below the threshold; the healthy
+    record under other noise: nothing, every test below it."""
+    from epicycle.diagnose import diagnose
+    from epicycle.simulation.output import read_signal
+    out, gearbox, _ = records
+    monkeypatch.setattr(sev, "calibration_dir", lambda: cal_dir / "spall" / "cal")
+    _, x = read_signal(out / "crack.h5", "carrier_speed")
+    _, h = read_signal(out / "healthy.h5", "carrier_speed")
+    x, h = x - x.mean(), h - h.mean()
+    sigma = math.sqrt(np.mean(h ** 2) / 10.0)
+    g = np.random.default_rng(0)
+    for name, sig in (("x", x), ("r", h), ("h2", h)):
+        np.save(out / f"{name}.npy", sig + g.normal(0.0, sigma, sig.size))
+    kw = dict(fs=20000.0, gearbox=gearbox, reference=out / "r.npy", progress=False)
+    lines = diagnose(out / "x.npy", **kw)
+    assert lines["present"] == [] and "matched" not in lines
+    kw["calibration_channel"] = "carrier_speed"
+    r = diagnose(out / "x.npy", matched=True, **kw)
+    m = r["matched"]
+    z = {t["family"]: t["z"] for t in m["tests"]}
+    assert set(z) == {"planet_eccentricity", "sun_tooth_crack", "ring_tooth_crack"}
+    assert z["planet_eccentricity"] > m["threshold"] + 3
+    assert z["sun_tooth_crack"] < m["threshold"] and z["ring_tooth_crack"] < m["threshold"]
+    row = next(e for e in r["ranking"] if e["present"])
+    assert (row["family"], row["spectrum"], row["kind"]) == \
+        ("planet_eccentricity", "matched", "tooth_crack")
+    assert r["present"] == ["planet_gear"] or r["present"] == ["planet_tooth"]
+    healthy = diagnose(out / "h2.npy", matched=True, **kw)
+    assert healthy["present"] == []
+    assert all(t["z"] < healthy["matched"]["threshold"] for t in healthy["matched"]["tests"])
+
+
+def test_matched_needs_a_gearbox_and_a_reference(tmp_path, rng):
+    x = tmp_path / "x.npy"
+    np.save(x, rng.normal(size=20000))
+    p = _cli("diagnose", str(x), "--fs", "20000", "--gearbox",
+             str(ROOT / "scenarios" / "default.toml"), "--matched")
+    assert p.returncode == 2 and "--matched needs --gearbox" in p.stderr
+    assert len(p.stderr.strip().splitlines()) == 1 and "Traceback" not in p.stderr
