@@ -719,13 +719,15 @@ def test_an_edit_the_variant_does_not_use_is_not_recompiled(tmp_path, monkeypatc
 @pytest.mark.slow
 def test_second_build_does_no_work():
     """A standard build whose inputs are unchanged returns from its stamp without
-    importing the model (sympy is never imported)."""
-    cmd = [sys.executable, str(ROOT / "codegen" / "build.py")]
+    importing the model (sympy is never imported).  ``--no-docs``: a test does not rewrite
+    the committed docs/derived pages (it did, and so hid a stale page from
+    test_derived_docs_are_current_and_build_without_warnings whenever it ran first)."""
+    cmd = [sys.executable, str(ROOT / "codegen" / "build.py"), "--no-docs"]
     subprocess.run(cmd, check=True, capture_output=True, text=True)
     second = subprocess.run(cmd, check=True, capture_output=True, text=True)
     assert "built " not in second.stdout, second.stdout
     assert "up to date" in second.stdout
-    code = ("import sys\nfrom epicycle.codegen.build import main\nrc = main([])\n"
+    code = ("import sys\nfrom epicycle.codegen.build import main\nrc = main(['--no-docs'])\n"
             "print('sympy loaded' if 'sympy' in sys.modules else 'no sympy', rc)\n")
     third = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True,
                            text=True)
