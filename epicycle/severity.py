@@ -42,6 +42,7 @@ interval is a lower bound of the uncertainty.
 from __future__ import annotations
 
 import copy
+import functools
 import hashlib
 import json
 import math
@@ -266,10 +267,8 @@ def template(sc, family, kind: str, *, fs: float, n: int, f_c: float, channel: s
     template of :func:`epicycle.dsp.linepower.matched_power_test`.  A ValueError naming
     the rule where the kind declares no severity or the scenario's rules refuse the run
     (a kind the scenario's variant does not carry)."""
-    from epicycle.dsp.envelope import amplitude_spectrum
     from epicycle.model import features
     from epicycle.simulation import scenario as scn
-    from epicycle.simulation.output import read_signal as read_result
     k = features.get(kind)
     spec = k.severity_spec(sc.data)
     if spec is None:
@@ -283,12 +282,25 @@ def template(sc, family, kind: str, *, fs: float, n: int, f_c: float, channel: s
     spectra = []
     try:
         for run_sc in (fault, healthy):
-            _, x = read_result(_run(run_sc), channel)
-            spectra.append(amplitude_spectrum(np.asarray(x, dtype=float), fs=fs)[1] ** 2)
+            path = _run(run_sc)
+            spectra.append(_power(str(path), path.stat().st_mtime_ns, channel, float(fs)))
             bar.update(1)
     finally:
         bar.close()
     return spectra[0] - spectra[1], spectra[1], size, spec.key
+
+
+@functools.lru_cache(maxsize=16)
+def _power(path: str, mtime_ns: int, channel: str, fs: float):
+    """The raw power spectrum of one cached run's channel, kept in the process (a detection
+    sweep reads the same templates for every trial of a record: 0.33 s each time before);
+    keyed by the file's modification time too, so a rewritten run is read again."""
+    from epicycle.dsp.envelope import amplitude_spectrum
+    from epicycle.simulation.output import read_signal as read_result
+    _, x = read_result(Path(path), channel)
+    p = amplitude_spectrum(np.asarray(x, dtype=float), fs=fs)[1] ** 2
+    p.setflags(write=False)
+    return p
 
 
 def from_record(x, *, fs: float, sc, family, lines_hz, steps: dict, reference=None,
