@@ -693,9 +693,8 @@ def _between(envelope: list, in_raw: list, families: dict) -> list:
                         "spectrum: a fault of the signal's own lines, whose mixing products "
                         "the envelope shows")
         out.append(a)
-    for name, r in raw.items():   # an order assessed in the raw spectrum alone
-        if name not in env:
-            out.append(r)
+    # (every family is assessed in the envelope, so env holds every name the raw spectrum
+    # has: the raw stage only skips some)
     return out
 
 
