@@ -62,6 +62,7 @@ Smith & Randall 2015).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -238,7 +239,9 @@ def band_metrics(f, amplitude, fault: FaultSpec, *, tolerance: float = 0.02,
     step = 0.5 * df / (k_max * fault.frequency)
     betas = np.arange(1 - tolerance, 1 + tolerance + step / 2, step) if tolerance > 0 \
         else np.array([1.0])
-    norm = a / max(float(np.median(a[f > 0])), 1e-300)
+    # the slip that best fits the comb: the largest sum of its lines' heights (a scale of
+    # the spectrum does not move it)
+    norm = a
 
     def peak_near(c):
         i = int(round(c / df))
@@ -256,20 +259,34 @@ def band_metrics(f, amplitude, fault: FaultSpec, *, tolerance: float = 0.02,
             vals = np.maximum(vals, np.where(ok, norm[ii], 0.0))
         comb += vals
     beta = float(betas[int(np.argmax(comb))])
+    lines = [(k, m, l, centre) for k, m, l, centre in fault.all_lines(beta)
+             if centre + df <= f[-1]]
+    if not lines:
+        return []
+    centres = np.array([c for *_, c in lines])
+    # each line's local median, all lines at once: the bins within ``width`` of the
+    # centre, its own +/- 1.5 bins and 0 Hz left out (the same masks as over the whole
+    # spectrum, on the slice that can hold them)
+    lo = np.maximum((np.floor((centres - width) / df)).astype(int) - 2, 0)
+    span = int(np.ceil(2 * width / df)) + 6
+    cols = lo[:, None] + np.arange(span)[None, :]
+    valid = cols < f.size
+    cols = np.minimum(cols, f.size - 1)
+    dist = np.abs(f[cols] - centres[:, None])
+    near = valid & (dist <= width) & (dist > 1.5 * df) & (f[cols] > 0)
+    vals = np.where(near, a[cols], np.nan)
+    has = near.any(axis=1)
+    meds = np.empty(centres.size)
+    if has.any():
+        meds[has] = np.nanmedian(vals[has], axis=1)
+    if not has.all():
+        meds[~has] = float(np.median(a))
     out = []
-    for k, m, l, centre in fault.all_lines(beta):
-        if centre + df > f[-1]:
-            continue
+    for (k, m, l, centre), med in zip(lines, meds):
         nominal = ((k + 0.5) * fault.frequency if m < 0 else
                    k * fault.frequency + l * (fault.modulations()[m - 1][0] if m else 0.0))
         i = peak_near(centre)
-        # the same masks as over the whole spectrum, on the slice that can hold them
-        lo = max(int((centre - width) / df) - 2, 0)
-        hi = min(int((centre + width) / df) + 3, f.size)
-        fw = f[lo:hi]
-        band = np.abs(fw - centre) <= 1.5 * df
-        near = (np.abs(fw - centre) <= width) & ~band & (fw > 0)
-        med = float(np.median(a[lo:hi][near])) if np.any(near) else float(np.median(a))
+        med = float(med)
         ratio = 20 * np.log10(a[i] / med) if med > 0 and a[i] > 0 else 0.0
         out.append(BandMetric(fault.name, k, l, nominal, float(f[i]), float(a[i]), med,
                               float(ratio), m))
@@ -353,6 +370,14 @@ def rises_over(peak: float, hz: float, reference, reference_db: float = REFERENC
     return peak >= 10 ** (reference_db / 20) * float(np.max(a_ref[j - 1:j + 2]))
 
 
+@functools.lru_cache(maxsize=4096)
+def _gamma_isf(p: float, k: int) -> float:
+    """The upper ``p`` quantile of Gamma(``k``, 1) (kept: a detection trial asks for the
+    same few hundred)."""
+    from scipy.stats import gamma
+    return float(gamma.isf(p, k))
+
+
 def comb_test(f, amplitude, fs_: FaultSpec, *, exclude=(), reference=None,
               reference_db: float = REFERENCE_DB, p: float = COMB_P):
     """``(statistic, threshold, lines)``: the harmonic-sum test of ``fs_`` over its first
@@ -377,35 +402,57 @@ def comb_test(f, amplitude, fs_: FaultSpec, *, exclude=(), reference=None,
     is the one nearest to passing (its statistic over its threshold).
     ``lines``: :class:`BandMetric` of the harmonics that added and stand 6 dB or more over
     their median (the family's confirming lines when it passes)."""
-    from scipy.stats import gamma
     f = np.asarray(f, dtype=float)
     a = np.asarray(amplitude, dtype=float)
     df = f[1] - f[0]
-    ex = set()
-    for i in exclude:
-        ex.update((i - 1, i, i + 1))
-    terms = []   # (k, its term or None where it does not count in K, its line or None)
-    for k in range(1, fs_.comb + 1):
-        c = k * fs_.frequency
-        i = int(round(c / df))
-        if i + MEDIAN_BINS >= a.size:
-            break
-        if i in ex or i < 2:
+    ex = np.array(sorted({j for i in exclude for j in (i - 1, i, i + 1)}), dtype=int)
+    # every harmonic at once (the same arithmetic as one at a time; a detection trial
+    # runs this test on ~50 families of ~400 harmonics each)
+    ks = np.arange(1, fs_.comb + 1)
+    centres = ks * fs_.frequency
+    idx = np.rint(centres / df).astype(int)
+    inside = idx + MEDIAN_BINS < a.size
+    if not inside.all():
+        n_in = int(np.argmin(inside))       # the harmonics stop at the first outside
+        ks, centres, idx = ks[:n_in], centres[:n_in], idx[:n_in]
+    keep = (idx >= 2) & ~np.isin(idx, ex)
+    ks, centres, idx = ks[keep], centres[keep], idx[keep]
+    med = np.empty(idx.size)
+    # +/- MEDIAN_BINS bins around each harmonic, its own +/- 1 left out
+    offsets = np.r_[np.arange(-MEDIAN_BINS, -1), np.arange(2, MEDIAN_BINS + 1)]
+    full = idx - MEDIAN_BINS >= 1
+    if full.any():
+        med[full] = np.median(a[idx[full, None] + offsets[None, :]], axis=1)
+    for n in np.flatnonzero(~full):        # near 0 Hz the window starts at bin 1
+        i = idx[n]
+        med[n] = np.median(np.concatenate([a[max(1, i - MEDIAN_BINS):i - 1],
+                                           a[i + 2:i + MEDIAN_BINS + 1]]))
+    counted = med > 0
+    ks, centres, idx, med = ks[counted], centres[counted], idx[counted], med[counted]
+    peak = a[idx]
+    adds = np.ones(idx.size, dtype=bool)
+    if reference is not None:
+        f_ref, a_ref = reference
+        a_ref = np.asarray(a_ref, dtype=float)
+        j = np.rint(centres / (f_ref[1] - f_ref[0])).astype(int)
+        in_ref = (j >= 1) & (j < len(f_ref) - 1)
+        jj = np.clip(j, 1, max(len(f_ref) - 2, 1))
+        ref_max = np.maximum(np.maximum(a_ref[jj - 1], a_ref[jj]), a_ref[jj + 1])
+        adds &= ~in_ref | (peak >= 10 ** (reference_db / 20) * ref_max)
+    # the skirt of a stronger line beside it
+    skirt = np.max(a[np.clip(idx[:, None] + np.arange(-SKIRT_BINS, SKIRT_BINS + 1)[None, :],
+                             0, a.size - 1)], axis=1)
+    adds &= ~(skirt > SKIRT * peak)
+    r = peak / med
+    terms = []   # (k, its term, its line or None)
+    for n in range(idx.size):
+        if not adds[n]:
+            terms.append((int(ks[n]), 0.0, None))
             continue
-        around = np.concatenate([a[max(1, i - MEDIAN_BINS):i - 1], a[i + 2:i + MEDIAN_BINS + 1]])
-        m = float(np.median(around))
-        if m <= 0:
-            continue
-        if reference is not None and not rises_over(a[i], c, reference, reference_db):
-            terms.append((k, 0.0, None))
-            continue
-        if float(np.max(a[i - SKIRT_BINS:i + SKIRT_BINS + 1])) > SKIRT * a[i]:
-            terms.append((k, 0.0, None))   # the skirt of a stronger line beside it
-            continue
-        r = a[i] / m
-        line = (BandMetric(fs_.name, k, 0, c, float(f[i]), float(a[i]), m,
-                           float(20 * np.log10(r))) if r >= 2.0 else None)
-        terms.append((k, float(np.log(2.0) * r * r), line))
+        line = (BandMetric(fs_.name, int(ks[n]), 0, float(centres[n]), float(f[idx[n]]),
+                           float(peak[n]), float(med[n]), float(20 * np.log10(r[n])))
+                if r[n] >= 2.0 else None)
+        terms.append((int(ks[n]), float(np.log(2.0) * r[n] * r[n]), line))
     if not terms:
         return 0.0, float("inf"), []
     band = fs_.comb_band if fs_.comb_band > 0 else len(terms)
@@ -417,7 +464,7 @@ def comb_test(f, amplitude, fs_: FaultSpec, *, exclude=(), reference=None,
     p_each = p / len(groups)
     best = None
     for g in groups:
-        stat, thr = sum(t[1] for t in g), float(gamma.isf(p_each, len(g)))
+        stat, thr = sum(t[1] for t in g), _gamma_isf(p_each, len(g))
         if best is None or stat / thr > best[0] / best[1]:
             best = (stat, thr, [t[2] for t in g if t[2] is not None])
     return float(best[0]), best[1], best[2]
