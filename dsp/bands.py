@@ -95,6 +95,10 @@ REFERENCE_DB = 6.0
 
 COMB_P = 1e-6
 """False-alarm probability of one family's harmonic-sum test (:func:`comb_test`) on noise."""
+EXTENT_BAND = 8
+"""Harmonics in one band of :func:`comb_extent`'s walk along a modulation's comb (a ball
+fault's cage comb on the 8 s carrier IAS runs 40 harmonics and more with single weak
+ones between: a band of 8 carries the run over them)."""
 
 
 @dataclass(frozen=True)
@@ -378,38 +382,18 @@ def _gamma_isf(p: float, k: int) -> float:
     return float(gamma.isf(p, k))
 
 
-def comb_test(f, amplitude, fs_: FaultSpec, *, exclude=(), reference=None,
-              reference_db: float = REFERENCE_DB, p: float = COMB_P):
-    """``(statistic, threshold, lines)``: the harmonic-sum test of ``fs_`` over its first
-    ``fs_.comb`` harmonics ``k f``, each at its nearest bin (the test is for positive
-    drives, whose lines do not slip).
-
-    Each harmonic adds ``ln 2 (A / m)^2`` (``A`` its amplitude, ``m`` the median of the
-    +/- :data:`MEDIAN_BINS` bins around it, its own +/- 1 left out): for noise a unit
-    exponential (a bin's power is exponential, its median ``ln 2`` of its mean), so the
-    sum over ``K`` harmonics is Gamma(K, 1) and ``threshold`` is its upper ``p`` quantile.
-    Harmonics within one bin of ``exclude`` (bins of the healthy machine's families) are
-    left out of ``K``; with ``reference = (f, a)`` a harmonic adds only where it stands
-    ``reference_db`` above the reference (within a bin), so a healthy line adds nothing.
-    A harmonic adds nothing where a bin within :data:`SKIRT_BINS` stands 10 dB over it: a
-    strong line's window skirt stands 25 dB over the median two bins away (measured: a
-    ball waviness's 56 dB line passed a ring crack's test on its skirt); under noise
-    alone this only drops terms from a Gamma(K, 1) sum, so the false-alarm probability
-    stays at most ``p`` (a stricter rule, the bin a peak of its own, lost a 0.15 sun
-    crack's weak lines to their noisy neighbours).
-    With ``fs_.comb_band`` the sum is also taken band by band (harmonics ``1..band``,
-    ``band+1..2 band``, ...), every test at ``p`` over their number, and the test returned
-    is the one nearest to passing (its statistic over its threshold).
-    ``lines``: :class:`BandMetric` of the harmonics that added and stand 6 dB or more over
-    their median (the family's confirming lines when it passes)."""
+def _comb_terms(f, amplitude, frequency, count, name, *, exclude=(), reference=None,
+                reference_db: float = REFERENCE_DB):
+    """The terms of :func:`comb_test` for the harmonics ``k frequency``, ``k = 1..count``:
+    ``[(k, term, line or None)]``, a harmonic left out of ``K`` absent."""
     f = np.asarray(f, dtype=float)
     a = np.asarray(amplitude, dtype=float)
     df = f[1] - f[0]
     ex = np.array(sorted({j for i in exclude for j in (i - 1, i, i + 1)}), dtype=int)
     # every harmonic at once (the same arithmetic as one at a time; a detection trial
     # runs this test on ~50 families of ~400 harmonics each)
-    ks = np.arange(1, fs_.comb + 1)
-    centres = ks * fs_.frequency
+    ks = np.arange(1, count + 1)
+    centres = ks * frequency
     idx = np.rint(centres / df).astype(int)
     inside = idx + MEDIAN_BINS < a.size
     if not inside.all():
@@ -449,10 +433,39 @@ def comb_test(f, amplitude, fs_: FaultSpec, *, exclude=(), reference=None,
         if not adds[n]:
             terms.append((int(ks[n]), 0.0, None))
             continue
-        line = (BandMetric(fs_.name, int(ks[n]), 0, float(centres[n]), float(f[idx[n]]),
+        line = (BandMetric(name, int(ks[n]), 0, float(centres[n]), float(f[idx[n]]),
                            float(peak[n]), float(med[n]), float(20 * np.log10(r[n])))
                 if r[n] >= 2.0 else None)
         terms.append((int(ks[n]), float(np.log(2.0) * r[n] * r[n]), line))
+    return terms
+
+
+def comb_test(f, amplitude, fs_: FaultSpec, *, exclude=(), reference=None,
+              reference_db: float = REFERENCE_DB, p: float = COMB_P):
+    """``(statistic, threshold, lines)``: the harmonic-sum test of ``fs_`` over its first
+    ``fs_.comb`` harmonics ``k f``, each at its nearest bin (the test is for positive
+    drives, whose lines do not slip).
+
+    Each harmonic adds ``ln 2 (A / m)^2`` (``A`` its amplitude, ``m`` the median of the
+    +/- :data:`MEDIAN_BINS` bins around it, its own +/- 1 left out): for noise a unit
+    exponential (a bin's power is exponential, its median ``ln 2`` of its mean), so the
+    sum over ``K`` harmonics is Gamma(K, 1) and ``threshold`` is its upper ``p`` quantile.
+    Harmonics within one bin of ``exclude`` (bins of the healthy machine's families) are
+    left out of ``K``; with ``reference = (f, a)`` a harmonic adds only where it stands
+    ``reference_db`` above the reference (within a bin), so a healthy line adds nothing.
+    A harmonic adds nothing where a bin within :data:`SKIRT_BINS` stands 10 dB over it: a
+    strong line's window skirt stands 25 dB over the median two bins away (measured: a
+    ball waviness's 56 dB line passed a ring crack's test on its skirt); under noise
+    alone this only drops terms from a Gamma(K, 1) sum, so the false-alarm probability
+    stays at most ``p`` (a stricter rule, the bin a peak of its own, lost a 0.15 sun
+    crack's weak lines to their noisy neighbours).
+    With ``fs_.comb_band`` the sum is also taken band by band (harmonics ``1..band``,
+    ``band+1..2 band``, ...), every test at ``p`` over their number, and the test returned
+    is the one nearest to passing (its statistic over its threshold).
+    ``lines``: :class:`BandMetric` of the harmonics that added and stand 6 dB or more over
+    their median (the family's confirming lines when it passes)."""
+    terms = _comb_terms(f, amplitude, fs_.frequency, fs_.comb, fs_.name, exclude=exclude,
+                        reference=reference, reference_db=reference_db)
     if not terms:
         return 0.0, float("inf"), []
     band = fs_.comb_band if fs_.comb_band > 0 else len(terms)
@@ -468,6 +481,99 @@ def comb_test(f, amplitude, fs_: FaultSpec, *, exclude=(), reference=None,
         if best is None or stat / thr > best[0] / best[1]:
             best = (stat, thr, [t[2] for t in g if t[2] is not None])
     return float(best[0]), best[1], best[2]
+
+
+def comb_extent(f, amplitude, frequency: float, *, band: int = EXTENT_BAND, exclude=(),
+                reference=None, reference_db: float = REFERENCE_DB, p: float = COMB_P,
+                count: int | None = None) -> int:
+    """How far the comb of ``frequency``'s harmonics runs in the spectrum: the last
+    harmonic of the last of the bands of ``band`` harmonics (``1..band``,
+    ``band+1..2 band``, ...), walked from the first, whose harmonic sum passes the test
+    of :func:`comb_test` at ``p`` (the same terms: local median, reference, skirt rule);
+    the walk stops at the first band that fails.  0 when the first fails.
+
+    A band whose harmonics are all left out (``exclude``: bins, +/- 1) is passed over,
+    neither failing nor extending: ``exclude`` holds the lines of the family being tested
+    against the comb, so that the comb is shown to run through them without them (a
+    modulation's comb and a family whose lines are some of its harmonics: an inner race's
+    ``k BPFI^c`` on a ball fault's cage harmonics, every fourth).  Under noise alone the
+    first band passes with probability ``p``.  ``count`` bounds the harmonics (default:
+    every one below the spectrum's top)."""
+    f = np.asarray(f, dtype=float)
+    _checks.positive(frequency, "frequency")
+    if not (isinstance(band, int) and band >= 1):
+        raise ValueError(f"band = {band!r} must be a whole number >= 1")
+    if count is None:
+        count = int(f[-1] / frequency)
+    terms = _comb_terms(f, amplitude, frequency, count, "comb", exclude=exclude,
+                        reference=reference, reference_db=reference_db)
+    by_band: dict = {}
+    for k, term, _ in terms:
+        by_band.setdefault((k - 1) // band, []).append(term)
+    extent = 0
+    for g in range(count // band + 1):
+        if g not in by_band:
+            continue
+        if sum(by_band[g]) <= _gamma_isf(p, len(by_band[g])):
+            break
+        extent = min((g + 1) * band, count)
+    return extent
+
+
+def on_comb(f, amplitude, lines, spec: FaultSpec, centres=(), *, reference=None,
+            reference_db: float = REFERENCE_DB, exclude=()) -> bool:
+    """Whether every one of ``lines`` (:class:`BandMetric`) sits on a modulation comb of
+    ``spec`` as far as the comb runs in the spectrum, and does not stand out of it.
+
+    ``spec``'s modulations whose own lines it lists (``extra`` entries ``(s, n, True)``:
+    ``l s``, ``l = 1..n``, e.g. a ball fault's cage harmonics as the ball passes the load
+    zone) are a comb whose harmonics, the load-zone modulation's, run as far as
+    :func:`comb_extent` finds them (``L``; the 8 s carrier IAS of a ball waviness of order
+    14 at 70 rad/s: 64 cage harmonics, where the family lists 3).  A line sits on it at
+    ``l s`` or at ``c +/- l s`` for one of ``centres`` (Hz: the family's standing
+    harmonics), ``l <= L``, within one bin of its peak, and stands out of it when it is
+    :data:`REFERENCE_DB` over the larger of its two comb neighbours (``l -/+ 1``).  The
+    comb's extent is measured with ``exclude`` (bins: the tested lines') left out, so that
+    lines which are the comb's only evidence cannot make it (an inner race's ``k BPFI^c``
+    are every fourth cage harmonic of an 8-ball bearing in the carrier frame; the comb of
+    an inner-spall record without them runs nowhere).  False for no lines or no such
+    modulation."""
+    if not lines:
+        return False
+    f = np.asarray(f, dtype=float)
+    a = np.asarray(amplitude, dtype=float)
+    df = f[1] - f[0]
+    combs = [(s_, n_) for s_, n_, alone in spec.extra if alone and s_ > 0]
+    if not combs:
+        return False
+    left = list(lines)
+    for s_, n_ in combs:
+        extent = comb_extent(f, a, s_, exclude=exclude, reference=reference,
+                             reference_db=reference_db)
+        if extent <= n_:
+            continue
+        step = s_ / df
+        grid = {}
+        for c in (0.0,) + tuple(centres):
+            for l in range(-extent, extent + 1):
+                if c == 0.0 and l <= 0:
+                    continue
+                grid[int(round((c + l * s_) / df))] = c
+        still = []
+        for b in left:
+            i = int(round(b.peak_hz / df))
+            e = next((j for j in (i, i - 1, i + 1) if j in grid), None)
+            if e is None:
+                still.append(b)
+                continue
+            nb = [int(round(e - step)), int(round(e + step))]
+            around = [float(np.max(a[max(j - 1, 0):j + 2])) for j in nb if 1 <= j < a.size - 1]
+            if around and b.peak > 10 ** (REFERENCE_DB / 20) * max(around):
+                still.append(b)      # stands out of the comb: its own line
+        left = still
+        if not left:
+            return True
+    return False
 
 
 def _distinct_lines(bands, df) -> int:
@@ -637,8 +743,18 @@ def assess_faults(f, amplitude, faults, *, tolerance: float = 0.02,
     line_bins = {n: {int(round(b.peak_hz / df)) for b in metrics[n]} for n in names}
     masked = {fs_.name: fs_.masked_by for fs_ in faults}
 
+    spec_of = {fs_.name: fs_ for fs_ in faults}
+
     def inside(a, other):
-        return lines_on(a.confirming, line_bins[other], df)
+        # on the other's lines, or on its modulation's comb where that runs further than
+        # its list (on_comb)
+        if lines_on(a.confirming, line_bins[other], df):
+            return True
+        rest = [b for b in a.confirming if not lines_on([b], line_bins[other], df)]
+        centres = [b.peak_hz for b in standing[other] if b.mod == 0]
+        mine = {int(round(b.peak_hz / df)) for b in a.confirming}
+        return on_comb(f, amplitude, rest, spec_of[other], centres, reference=reference,
+                       reference_db=reference_db, exclude=mine)
 
     present_now = [a for a in out if a.present]
     loses = {}

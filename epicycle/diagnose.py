@@ -741,13 +741,17 @@ def _stage(f, amplitude, families, fixed, ordered, reference, kw, df, *, raw: bo
     by_comb = {a.fault: a for a in present if a.by_comb and a.fault not in unspecific}
     specific_bins = {n: b for n, b in present_bins.items()
                      if n not in unspecific and n not in by_comb}
-    displaced, orders = {}, {}
+    displaced, orders, withdrawn = {}, {}, {}
     for fam in ordered:
         if raw and (fam.impulsive or not _may_stand(f, amplitude, reference[1], fam.spec,
                                                      cache, kw)):
             continue
-        a, joint = _order(f, amplitude, base_specs, fam, reference, cache, kw, df,
-                          specific_bins, healthy_bins, raw_spectrum=raw)
+        a, joint, beaten = _order(f, amplitude, base_specs, fam, reference, cache, kw, df,
+                                  specific_bins, healthy_bins, raw_spectrum=raw,
+                                  present={p.fault: p for p in present})
+        for n in beaten:
+            if a.present and (n not in withdrawn or withdrawn[n].score < a.score):
+                withdrawn[n] = a
         if a.present and by_comb:
             kept = [n for n in by_comb if joint[n].present and by_comb[n].score >= a.score]
             if kept:
@@ -773,6 +777,16 @@ def _stage(f, amplitude, families, fixed, ordered, reference, kw, df, *, raw: bo
         a.spectrum = tag
         orders[fam.name] = a
     out = list(first) + list(orders.values())
+    # a searched order that explains a present family's lines, as that family explains
+    # its own, and scores higher: that family is not claimed (its lines are the order's)
+    for n, by in withdrawn.items():
+        if not by.present:
+            continue
+        u = next(x for x in first if x.fault == n)
+        u.present = False
+        u.reason = (f"its confirming lines are also {by.fault}'s (on its lines or its "
+                    "modulation's comb), as that family's are its own, and that family "
+                    "scores higher: the lines are that fault's")
     for n, (by, why) in displaced.items():
         if why == "comb":
             u = by_comb[n]
@@ -843,19 +857,46 @@ def _may_stand(f, amplitude, ref, spec, cache, kw) -> bool:
 
 
 def _order(f, amplitude, base_specs, fam, reference, cache, kw, df, present_bins,
-           healthy_bins, raw_spectrum=False):
+           healthy_bins, raw_spectrum=False, present=None):
     """Stage 2 of :func:`assess_families` for one searched order in one spectrum: its
-    assessment and the joint assessment's (by family)."""
+    assessment, the joint assessment's (by family) and the present families of stage 1
+    that it beats (``present``: their assessments by name).
+
+    An order whose confirming lines all lie on a present family's is not claimed beside
+    it, unless that family's confirming lines lie on the order's too (its line set, or
+    its modulation's comb as far as the comb runs: :func:`epicycle.dsp.bands.on_comb`)
+    and the order scores higher: then the order stands and that family is beaten
+    (measured: a ball waviness of order 14, 8 um at 70 rad/s, lines on the ball spall's
+    catalogue at 7 and 14 times its fundamental, scoring 34.5 dB, and the spall's own
+    lines on the waviness's cage comb of 64 harmonics and their sidebands, 9.6 dB: the
+    spall was named in every realisation)."""
+    from epicycle.dsp.bands import on_comb
     joint = {x.fault: x for x in assess_faults(f, amplitude, base_specs + [fam.spec],
                                                reference=reference, metrics_cache=cache,
                                                comb=raw_spectrum, **kw)}
     a = joint[fam.spec.name]
+    beaten = []
     if a.present:
-        by = next((p for p, bins in present_bins.items() if _inside(a, bins, df)), None)
+        by_all = [p for p, bins in present_bins.items() if _inside(a, bins, df)]
+        mine = _line_bins(a, df, fam)
+        for p in by_all:
+            b = (present or {}).get(p)
+            if b is None or b.score >= a.score:
+                continue
+            rest = [x for x in b.confirming if not lines_on([x], mine, df, nominal=True)]
+            centres = [x.peak_hz for x in a.confirming if x.mod == 0]
+            ref = kw.get("reference_db")
+            if not rest or on_comb(f, amplitude, rest, fam.spec, centres, reference=reference,
+                                   exclude={int(round(x.peak_hz / df)) for x in b.confirming},
+                                   **({"reference_db": ref} if ref is not None else {})):
+                beaten.append(p)
+        by = next((p for p in by_all if p not in beaten), None)
+        present_bins = {p: v for p, v in present_bins.items() if p not in beaten}
         if by is not None:
             a.present = False
             a.reason = (f"its confirming lines are also {by}'s, which is present: it cannot "
                         "be told beside it")
+            beaten = []
         elif present_bins:
             # parsimony: beside a present localized fault, the lines of a searched order
             # may be that fault's mixing products, which the catalogue does not list in
@@ -869,7 +910,9 @@ def _order(f, amplitude, base_specs, fam, reference, cache, kw, df, present_bins
             a.present = False
             a.reason = ("its confirming lines are the healthy machine's too; give a healthy "
                         "reference to tell them apart")
-    return a, joint
+    if not a.present:
+        beaten = []
+    return a, joint, beaten
 
 
 def _ranking(ranking, specs, families, line, df) -> list:

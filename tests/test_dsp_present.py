@@ -372,3 +372,96 @@ def test_a_harmonic_sum_verdict_gives_way_to_a_stronger_order():
     res = assess_families(F, env, fams, raw=(spectrum(comb, seed=3), spectrum({}, seed=4)),
                           **kw)
     assert [r.fault for r in res if r.present] == ["sun_tooth_crack"]
+
+
+def test_a_modulation_comb_s_extent():
+    """comb_extent: nothing on noise; a comb of 40 harmonics runs to 40 (its fifth band of
+    8); a comb made only of another family's lines (every 4th harmonic) runs nowhere once
+    those are left out."""
+    from epicycle.dsp.bands import comb_extent
+    s = 3.1
+    for seed in range(100):
+        assert comb_extent(F, spectrum({}, seed=seed), s) == 0
+    for seed in range(5):
+        a = spectrum({l * s: 15.0 for l in range(1, 41)}, seed=seed)
+        assert comb_extent(F, a, s) == 40
+    every4 = spectrum({l * s: 20.0 for l in range(4, 61, 4)}, seed=2)
+    assert comb_extent(F, every4, s) >= 56
+    mine = {int(round(l * s / DF)) for l in range(4, 61, 4)}
+    assert comb_extent(F, every4, s, exclude=mine) == 0
+
+
+def test_lines_on_a_comb_as_far_as_it_runs_and_not_standing_out_of_it():
+    """on_comb: a line on a harmonic of a family's listed modulation beyond its list is
+    the family's where the comb runs there, not where it stops or where the line stands
+    10 dB over its neighbours; a family with no listed modulation has no comb."""
+    from epicycle.dsp.bands import BandMetric, on_comb
+    s = 3.1
+    fam = FaultSpec("ball", 40.0, s, 3, 1, extra=((s, 3, True),), slip=False)
+    plain = FaultSpec("plain", 40.0, s, 3, 1, slip=False)
+    comb = {l * s: 15.0 for l in range(1, 41)}
+
+    def line(hz, a):
+        return BandMetric("x", 1, 0, hz, hz, a[int(round(hz / DF))], 1.0, 20.0)
+
+    a = spectrum(comb, seed=3)
+    on = [line(12 * s, a), line(36 * s, a), line(40.0 + 20 * s, a)]  # a sideband of 40 Hz
+    assert on_comb(F, a, on, fam, centres=[40.0])
+    assert not on_comb(F, a, on, plain, centres=[40.0])
+    assert not on_comb(F, a, [line(12 * s + 1.5, a)], fam)          # off the grid
+    loud = spectrum({**comb, 12 * s: 30.0}, seed=3)
+    assert not on_comb(F, loud, [line(12 * s, loud)], fam)          # stands out of it
+    short = spectrum({l * s: 15.0 for l in range(1, 4)} | {36 * s: 15.0}, seed=3)
+    assert not on_comb(F, short, [line(36 * s, short)], fam,
+                       exclude={int(round(36 * s / DF))})            # the comb stops at 3
+
+
+def test_a_family_on_a_present_family_s_running_comb_is_not_claimed_beside_it():
+    """The measured case in miniature (a ball fault's cage comb of 64 harmonics held the
+    inner race's every fourth): lines at every 4th harmonic of a present family's
+    modulation, which runs through them, are that family's; without the running comb
+    they are their own family's."""
+    s = 3.1
+    ball = FaultSpec("ball", 55.0, s, 3, 1, extra=((s, 3, True),), required=True,
+                     slip=False)
+    inner = FaultSpec("inner", 4 * s, 0.0, 4, 0, slip=False)
+    own = {k * 55.0 + l * s: 25.0 for k in (1, 2, 3) for l in (-1, 0, 1)}
+    comb = {l * s: 24.0 - 0.2 * l for l in range(1, 41)}
+    got, res = present(spectrum({**own, **comb}, seed=4), [ball, inner])
+    assert got == {"ball"} and "also ball's" in res["inner"].reason, res["inner"].reason
+    lines = {k * 4 * s: 22.0 for k in range(1, 5)}
+    got, _ = present(spectrum({**own, **{l * s: 24.0 for l in (1, 2, 3)}, **lines}, seed=4),
+                     [ball, inner])
+    assert got == {"ball", "inner"}
+
+
+def test_a_searched_order_beats_a_present_family_whose_lines_are_its_own():
+    """Stage 2's nesting rule (the measured case: a ball waviness of order 14 on the ball
+    spall's catalogue lines, the spall's own lines on the waviness's running cage comb):
+    the order, scoring higher, stands and the family gives way; where the comb stops the
+    family's lines are not the order's and the order is not claimed beside it."""
+    from epicycle.diagnose import assess_families
+    from epicycle.lines import DiagnosisFamily
+    s = 2.0
+    spall = FaultSpec("p_spall", 10.0, s, 4, 1, extra=((s, 3, True),), required=True,
+                      slip=False)
+    wavy = FaultSpec("w_7", 70.0, s, 3, 1, extra=((s, 3, True),), required=True, slip=False)
+    cat = tuple(k * 10.0 + l * s for k in range(1, 40) for l in range(-3, 4))
+    fams = {"p_spall": DiagnosisFamily(spall, "ball", ("ball_spall",), lines_hz=cat,
+                                       impulsive=True, impacts=True),
+            "w_7": DiagnosisFamily(wavy, "ball", ("ball_waviness",), 7, (7,),
+                                   lines_hz=tuple(k * 70.0 + l * s for k in (1, 2, 3)
+                                                  for l in (-1, 0, 1)))}
+    kw = dict(tolerance=0.0, line_db=12.0, reference=(F, spectrum({}, seed=9)))
+    w = {k * 70.0 + l * s: 32.0 for k in (1, 2, 3) for l in (-1, 0, 1)}
+    p = {k * 10.0 + l * s: 18.0 for k in (1, 2, 3, 4) for l in (-1, 0, 1)}
+    comb = {l * s: 18.0 for l in range(1, 61)}
+    res = {r.fault: r for r in assess_families(F, spectrum({**comb, **w, **p}, seed=5), fams,
+                                               **kw)}
+    assert res["w_7"].present and not res["p_spall"].present, \
+        (res["w_7"].reason, res["p_spall"].reason)
+    assert "w_7" in res["p_spall"].reason
+    res = {r.fault: r for r in assess_families(
+        F, spectrum({**{l * s: 18.0 for l in (1, 2, 3)}, **w, **p}, seed=5), fams, **kw)}
+    assert res["p_spall"].present and not res["w_7"].present
+    assert "also p_spall's" in res["w_7"].reason
