@@ -84,6 +84,9 @@ def line_power(f, spectrum, lines_hz) -> tuple[float, float, int]:
 TEMPLATE_BINS = 1000
 """How many bins a model-matched test reads (:func:`matched_power_test`): those where the
 template's change of power is largest against the noise."""
+PREDICTED_SD = 3.0
+"""A template predicts a line at a bin where the power it adds there is this many
+standard deviations of the record-less-reference difference (:func:`predicted_lines`)."""
 
 
 def noise_power(power, half_width: int = BACKGROUND_BINS):
@@ -96,7 +99,37 @@ def noise_power(power, half_width: int = BACKGROUND_BINS):
     return median_filter(p, size=m, mode="nearest") / expected_median(m)
 
 
-def matched_power_test(power, reference, change, healthy, *, bins: int = TEMPLATE_BINS):
+def pair_noise(power, reference):
+    """The noise power per bin of a record's and its reference's power spectra: from
+    both (a weight from one alone biases the difference), each's median read as an
+    exponential's (the mean of two spectra is not exponential: its median is 21 %
+    higher, which cost a quarter of the statistic)."""
+    return 0.5 * (noise_power(np.asarray(power, dtype=float))
+                  + noise_power(np.asarray(reference, dtype=float)))
+
+
+def predicted_lines(change, healthy, noise, bins_at, *, sd: float = None):
+    """Which of the bins ``bins_at`` (indices) a template predicts a line at: the
+    predicted change of power there, within one bin, is ``sd`` (default
+    :data:`PREDICTED_SD`) standard deviations of the record-less-reference difference
+    (:func:`matched_power_test`'s ``v``) or more."""
+    sd = PREDICTED_SD if sd is None else float(sd)
+    c = np.asarray(change, dtype=float)
+    h = np.maximum(np.asarray(healthy, dtype=float), 0.0)
+    s = np.asarray(noise, dtype=float)
+    v = 2.0 * s ** 2 + 4.0 * h * s
+    ratio = np.zeros_like(c)
+    ok = v > 0
+    ratio[ok] = c[ok] / np.sqrt(v[ok])
+    out = []
+    for i in bins_at:
+        lo, hi = max(int(i) - 1, 0), min(int(i) + 2, c.size)
+        out.append(bool(lo < hi and np.max(ratio[lo:hi]) >= sd))
+    return out
+
+
+def matched_power_test(power, reference, change, healthy, *, bins: int = TEMPLATE_BINS,
+                       noise=None):
     """``(z, bins)``: a model-matched test of a power spectrum against a reference's.
 
     ``change`` is the power a fault is predicted to add per bin (a simulated faulty record's
@@ -111,7 +144,8 @@ def matched_power_test(power, reference, change, healthy, *, bins: int = TEMPLAT
     bins of largest ``c^2 / v``: about standard normal without the fault, and with it
     centred on ``sqrt(sum(c^2 / v))`` times the fault's size relative to the template's
     (power-domain matched filter: phase-free, so a record needs no common angular origin
-    with the simulation)."""
+    with the simulation).  ``noise``: :func:`pair_noise` of ``power`` and ``reference``
+    when the caller has it (several templates against one record)."""
     p = np.asarray(power, dtype=float)
     r = np.asarray(reference, dtype=float)
     c = np.asarray(change, dtype=float)
@@ -119,10 +153,7 @@ def matched_power_test(power, reference, change, healthy, *, bins: int = TEMPLAT
     if not (p.shape == r.shape == c.shape == h.shape):
         raise ValueError(f"power spectra of different lengths: {p.shape}, {r.shape}, "
                          f"{c.shape}, {h.shape}")
-    # from both (a weight from one alone biases the difference), each's median read as
-    # an exponential's (the mean of two spectra is not exponential: its median is 21 %
-    # higher, which cost a quarter of the statistic)
-    s = 0.5 * (noise_power(p) + noise_power(r))
+    s = pair_noise(p, r) if noise is None else np.asarray(noise, dtype=float)
     v = 2.0 * s ** 2 + 4.0 * h * s
     ok = v > 0
     score = np.zeros_like(c)

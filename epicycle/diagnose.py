@@ -416,7 +416,8 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
                    amplitude_spectrum(rmeas.signal, fs=fs)[1])
         ranking = assess_families(res.frequencies, res.squared_spectrum, families, raw=raw,
                                   **kw)
-        if matched and raw is not None and not any(a.present for a in ranking):
+        if matched and raw is not None and all(_weak(a, families) for a in ranking
+                                               if a.present):
             matched_out = _matched(ranking, families, raw, gear_sc, freqs["f_c"], fs,
                                    meas.signal.size, meas.channel, calibration_channel,
                                    frame, progress)
@@ -460,14 +461,34 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
     return out
 
 
-MATCHED_P = 1e-3
+MATCHED_P = 1e-2
 """False-alarm probability of the model-matched stage as a whole (:func:`_matched`: the
-best of its few tests, run only where nothing is present by its lines; the line tests'
-1e-6 is for the ~90 families and orders each record is read for)."""
+best of its few tests, run only where nothing but weak evidence is present by its
+lines; the line tests' 1e-6 is for the ~90 families and orders each record is read
+for).  Measured on the detection sweep's healthy twins (540 trials: 3 speeds, the IAS
+and two sensors, -10/0/+10 dB, 20 noise realisations): the statistics' spread 0.92-1.13,
+the best of the three tests above 2.71 (this threshold) in 0, 3 and 5 of 180 trials
+(IAS, top, side sensor), above 3.40 (the threshold of 1e-3) in 0, 1 and 2; a 0.3 ring
+crack at 50-70 rad/s on the IAS at 0 dB stands 3.3-3.4 on average, found in about 50 %
+of trials at 3.40 and 75 % at 2.71."""
+
+
+def _weak(a, families) -> bool:
+    """A present entry the model-matched stage may weigh against its template: found in
+    the raw spectrum, of a family without impacts, and weak evidence there (one order of
+    a searched kind, whose many line sets can fit another fault's lines, or a verdict of
+    the harmonic sum alone)."""
+    fam = families.get(a.fault)
+    return (a.spectrum == "raw" and fam is not None and not fam.impacts
+            and (fam.searched or a.by_comb))
 
 
 def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, frame, progress):
-    """The model-matched test (``--matched``), where no family is present by its lines:
+    """The model-matched test (``--matched``), where no family is present by its lines
+    but weak evidence (:func:`_weak`; where the best test passes, such an entry gives way
+    to it when every one of its confirming lines is where the template puts power,
+    :func:`epicycle.dsp.linepower.predicted_lines`, and otherwise the test's verdict is
+    not claimed beside it):
     for each family whose power spreads thinly over many harmonics (``FaultSpec.comb``,
     the tooth faults) and each of its kinds with a :class:`SeveritySpec
     <epicycle.model.features.SeveritySpec>`, the simulator's prediction of what that
@@ -482,14 +503,15 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
     was tested (for the output's ``matched``), or None where nothing could be."""
     from scipy.stats import norm
 
-    from epicycle.dsp.linepower import matched_power_test
+    from epicycle.dsp.linepower import matched_power_test, pair_noise, predicted_lines
     from epicycle.severity import calibration_channel, template
     try:
         channel = calibration_channel(sc.data, record_channel, given, frame)
     except ValueError as exc:
         return {"tests": [], "reason": f"not run: {exc}"}
     p_rec, p_ref = raw[0] ** 2, raw[1] ** 2
-    tests, left = [], []
+    noise = pair_noise(p_rec, p_ref)
+    tests, left, templates = [], [], {}
     for fam in families.values():
         if not fam.spec.comb or fam.impulsive:
             continue
@@ -504,9 +526,10 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
                 left.append({"family": fam.name, "kind": kind, "reason": "the template run's "
                              f"spectrum has {t[0].size} bins, the record's {p_rec.size}"})
                 continue
-            z, k = matched_power_test(p_rec, p_ref, t[0], t[1])
+            z, k = matched_power_test(p_rec, p_ref, t[0], t[1], noise=noise)
             tests.append({"family": fam.name, "kind": kind, "z": round(z, 3), "bins": k,
                           "template": {t[3]: t[2]}})
+            templates[(fam.name, kind)] = t
     if not tests:
         return {"tests": [], "left_out": left, "reason": "no template could be run"}
     thr = float(norm.isf(MATCHED_P / len(tests)))
@@ -514,6 +537,26 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
     out = {"channel": channel, "threshold": round(thr, 3), "tests": tests}
     if left:
         out["left_out"] = left
+    weak = [x for x in ranking if x.present]
+    if best["z"] > thr and weak:
+        # weak evidence present by its lines (an order, a harmonic sum): where every one
+        # of its confirming lines is where the template puts power, its lines are the
+        # template fault's; otherwise the matched verdict is not claimed beside it
+        t = templates[(best["family"], best["kind"])]
+        df = fs / n
+        kept = [x for x in weak if not all(predicted_lines(
+            t[0], t[1], noise, [int(round(b.peak_hz / df)) for b in x.confirming]))]
+        if kept:
+            out["not_claimed"] = (f"beside {', '.join(x.fault for x in kept)}, present by "
+                                  "lines the template does not predict")
+            return out
+        for x in weak:
+            if x.fault == best["family"]:
+                continue
+            x.present = False
+            x.reason = (f"{x.reason}; its lines are where the simulator's {best['kind']} "
+                        f"({best['family']}) puts power, which the model-matched test finds "
+                        f"(z = {best['z']:.1f})")
     if best["z"] > thr:
         a = next(x for x in ranking if x.fault == best["family"])
         a.present = True

@@ -214,12 +214,34 @@ def test_the_matched_power_test_is_standard_normal_without_the_fault(rng):
     assert abs(np.mean(other)) < 0.3
 
 
+def test_a_template_predicts_lines_where_it_adds_power_above_the_noise():
+    """predicted_lines: a bin (within one) where the template's change is PREDICTED_SD
+    standard deviations of the record-less-reference difference or more; not where it
+    is smaller, nor away from it; the same noise given to matched_power_test gives the
+    same statistic as its own."""
+    from epicycle.dsp.linepower import PREDICTED_SD, matched_power_test, pair_noise, predicted_lines
+    n = 2000
+    healthy = np.zeros(n)
+    healthy[700] = 20.0
+    noise = np.ones(n)
+    change = np.zeros(n)
+    change[100] = 1.1 * PREDICTED_SD * math.sqrt(2.0)          # v = 2 s^2 at s = 1
+    change[300] = 0.9 * PREDICTED_SD * math.sqrt(2.0)
+    change[700] = 1.1 * PREDICTED_SD * math.sqrt(2.0)          # v = 2 + 4 H: too small
+    assert predicted_lines(change, healthy, noise, [100, 101, 99, 102, 300, 700, 1500]) == \
+        [True, True, True, False, False, False, False]
+    rng = np.random.default_rng(3)
+    p, r = rng.exponential(size=n), rng.exponential(size=n)
+    assert matched_power_test(p, r, change, healthy) == \
+        matched_power_test(p, r, change, healthy, noise=pair_noise(p, r))
+
+
 @pytest.mark.slow
 def test_a_planet_crack_no_line_test_finds_is_found_by_the_model_matched_test(
         records, cal_dir, monkeypatch):
     """A 0.3 planet crack on the carrier IAS of a 2 s record at +10 dB SNR: no family is
     present by its lines; ``--matched`` names the planet's family from the simulator's
-    template, the sun's and ring's templates stay below the threshold; the healthy
+    template, the sun's and ring's templates read much less; the healthy
     record under other noise: nothing, every test below it."""
     from epicycle.diagnose import diagnose
     from epicycle.simulation.output import read_signal
@@ -241,7 +263,12 @@ def test_a_planet_crack_no_line_test_finds_is_found_by_the_model_matched_test(
     z = {t["family"]: t["z"] for t in m["tests"]}
     assert set(z) == {"planet_eccentricity", "sun_tooth_crack", "ring_tooth_crack"}
     assert z["planet_eccentricity"] > m["threshold"] + 3
-    assert z["sun_tooth_crack"] < m["threshold"] and z["ring_tooth_crack"] < m["threshold"]
+    # the wrong gears' templates read much less (the ring's shares the ring-planet mesh's
+    # lines with the planet's: 3.2 here, over the threshold of MATCHED_P = 1e-2 but far
+    # below the planet's; only the best test is claimed)
+    assert z["sun_tooth_crack"] < m["threshold"]
+    assert z["ring_tooth_crack"] < z["planet_eccentricity"] / 2, z
+    assert [e["family"] for e in r["ranking"] if e["present"]] == ["planet_eccentricity"]
     row = next(e for e in r["ranking"] if e["present"])
     assert (row["family"], row["spectrum"], row["kind"]) == \
         ("planet_eccentricity", "matched", "tooth_crack")
