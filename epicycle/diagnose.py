@@ -820,16 +820,6 @@ def _stage(f, amplitude, families, fixed, ordered, reference, kw, df, *, raw: bo
         a.spectrum = tag
         orders[fam.name] = a
     out = list(first) + list(orders.values())
-    # a searched order that explains a present family's lines, as that family explains
-    # its own, and scores higher: that family is not claimed (its lines are the order's)
-    for n, by in withdrawn.items():
-        if not by.present:
-            continue
-        u = next(x for x in first if x.fault == n)
-        u.present = False
-        u.reason = (f"its confirming lines are also {by.fault}'s (on its lines or its "
-                    "modulation's comb), as that family's are its own, and that family "
-                    "scores higher: the lines are that fault's")
     for n, (by, why) in displaced.items():
         if why == "comb":
             u = by_comb[n]
@@ -856,6 +846,17 @@ def _stage(f, amplitude, families, fixed, ordered, reference, kw, df, *, raw: bo
                 a.reason = (f"stands beside {best.fault}, a distributed fault present with a "
                             "higher score: a second one is not claimed beside it (its lines "
                             "may be that fault's mixing)")
+    # a searched order that explains a present family's lines, as that family explains
+    # its own, and scores higher: that family is not claimed (its lines are the order's;
+    # decided last, so that the order is one that stays present)
+    for n, by in withdrawn.items():
+        if not by.present:
+            continue
+        u = next(x for x in first if x.fault == n)
+        u.present = False
+        u.reason = (f"its confirming lines are also {by.fault}'s (on its lines or its "
+                    "modulation's comb), as that family's are its own, and that family "
+                    "scores higher: the lines are that fault's")
     return out
 
 
