@@ -538,15 +538,23 @@ def on_comb(f, amplitude, lines, spec: FaultSpec, centres=(), *, reference=None,
     are every fourth cage harmonic of an 8-ball bearing in the carrier frame; the comb of
     an inner-spall record without them runs nowhere).  False for no lines or no such
     modulation."""
-    if not lines:
-        return False
+    return bool(lines) and not off_comb(f, amplitude, lines, spec, centres,
+                                        reference=reference, reference_db=reference_db,
+                                        exclude=exclude)
+
+
+def off_comb(f, amplitude, lines, spec: FaultSpec, centres=(), *, reference=None,
+             reference_db: float = REFERENCE_DB, exclude=()) -> list:
+    """The ``lines`` that do not sit on a modulation comb of ``spec`` as far as it runs,
+    or stand out of it (:func:`on_comb`'s test, line by line): all of them where ``spec``
+    has no such modulation."""
+    left = list(lines)
+    if not left:
+        return left
     f = np.asarray(f, dtype=float)
     a = np.asarray(amplitude, dtype=float)
     df = f[1] - f[0]
     combs = [(s_, n_) for s_, n_, alone in spec.extra if alone and s_ > 0]
-    if not combs:
-        return False
-    left = list(lines)
     for s_, n_ in combs:
         extent = comb_extent(f, a, s_, exclude=exclude, reference=reference,
                              reference_db=reference_db)
@@ -572,8 +580,20 @@ def on_comb(f, amplitude, lines, spec: FaultSpec, centres=(), *, reference=None,
                 still.append(b)      # stands out of the comb: its own line
         left = still
         if not left:
-            return True
-    return False
+            break
+    return left
+
+
+def stands_alone(lines, df: float) -> bool:
+    """Whether ``lines`` (a family's confirming :class:`BandMetric`) would make it present
+    by the line rule of :func:`assess_faults` on their own: two distinct standing
+    harmonics, or the first harmonic with both its first sidebands."""
+    harm = [b for b in lines if b.mod == 0]
+    if _distinct_lines(harm, df) >= 2:
+        return True
+    ks = {b.k for b in harm}
+    return 1 in ks and {b.l for b in lines if b.mod == 1 and b.k == 1
+                        and abs(b.l) == 1} == {-1, 1}
 
 
 def _distinct_lines(bands, df) -> int:

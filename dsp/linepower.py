@@ -108,6 +108,60 @@ def pair_noise(power, reference):
                   + noise_power(np.asarray(reference, dtype=float)))
 
 
+FLOOR_BINS = 200
+"""Half-width (bins) of the window over which the reference's noise-only bins are
+averaged into the floor a quiet bin's power is read against (:func:`quiet_floor`): wide,
+so that the floor's own error, shared by the bins of one window, stays small beside a
+bin's (a mean of ~400 bins is 5 % off)."""
+QUIET_HEALTHY = 0.01
+"""A bin is quiet where the template's healthy power is below this fraction of the
+noise (the model decides, not the reference's level: a choice by the reference's own
+bins would keep out its high noise and leave the statistic biased, measured 0.3-1.2
+standard deviations low on the detection twins with a 3-times-the-noise rule) ..."""
+FLOOR_OUTLIER = 10.0
+"""... and the reference at the bin and its two neighbours below this many times the
+noise power (a line the model does not have; pure noise exceeds it with probability
+4.5e-5 a bin).  The floor is the mean of such reference bins (the mean of what is
+left is the noise's, 0.05 % low)."""
+
+
+def quiet_floor(reference, healthy, noise):
+    """``(quiet, floor, weight)``: the bins where the reference is noise alone, the noise
+    floor to read a record's power against there, and an independent estimate of it for
+    the statistic's weights.
+
+    *quiet*: the template's healthy power below :data:`QUIET_HEALTHY` of the noise and
+    the reference at the bin and its two neighbours below :data:`FLOOR_OUTLIER` of it;
+    *floor*: the mean of the reference's bins where the healthy power is as small and
+    the reference below :data:`FLOOR_OUTLIER` of the noise, within :data:`FLOOR_BINS` of
+    each bin, over the bins of index 0 mod 4; *weight*: the same over those of index 2
+    mod 4 (two bins apart: a Hann spectrum's power correlation there is 1/36).  A mean,
+    not a median: the median of a spectrum with lines stands above its noise (it cost
+    the statistic about one standard deviation on the gearbox's records), and a mean of
+    bins chosen by the model's healthy lines, not by their own level, is the noise's.
+    Two estimates from disjoint bins: ``c (P - F) / F^2`` with one ``F`` is biased by
+    ``2 var(F) / F`` a bin (``E 1/F^2`` against ``E 1/F``: 0.2 standard deviations over
+    1000 bins), with ``F`` and ``G`` independent it is not.  Where fewer than 25 such
+    bins of either set are near, no bin is quiet."""
+    from scipy.ndimage import maximum_filter1d, uniform_filter1d
+    r = np.asarray(reference, dtype=float)
+    h = np.maximum(np.asarray(healthy, dtype=float), 0.0)
+    s = np.asarray(noise, dtype=float)
+    clear = h < QUIET_HEALTHY * s
+    use = clear & (r < FLOOR_OUTLIER * s)
+    m = 2 * FLOOR_BINS + 1
+    index = np.arange(r.size) % 4
+    means, enough = [], np.ones(r.size, dtype=bool)
+    for phase in (0, 2):
+        u = use & (index == phase)
+        count = uniform_filter1d(u.astype(float), m, mode="nearest") * m
+        total = uniform_filter1d(np.where(u, r, 0.0), m, mode="nearest") * m
+        enough &= count >= 25
+        means.append(np.where(count >= 25, total / np.maximum(count, 1.0), s))
+    quiet = clear & (maximum_filter1d(r, size=3, mode="nearest") < FLOOR_OUTLIER * s) & enough
+    return quiet, means[0], means[1]
+
+
 def predicted_lines(change, healthy, noise, bins_at, *, sd: float = None):
     """Which of the bins ``bins_at`` (indices) a template predicts a line at: the
     predicted change of power there, within one bin, is ``sd`` (default
@@ -129,7 +183,7 @@ def predicted_lines(change, healthy, noise, bins_at, *, sd: float = None):
 
 
 def matched_power_test(power, reference, change, healthy, *, bins: int = TEMPLATE_BINS,
-                       noise=None):
+                       noise=None, one_sided: bool = True):
     """``(z, bins)``: a model-matched test of a power spectrum against a reference's.
 
     ``change`` is the power a fault is predicted to add per bin (a simulated faulty record's
@@ -145,7 +199,19 @@ def matched_power_test(power, reference, change, healthy, *, bins: int = TEMPLAT
     centred on ``sqrt(sum(c^2 / v))`` times the fault's size relative to the template's
     (power-domain matched filter: phase-free, so a record needs no common angular origin
     with the simulation).  ``noise``: :func:`pair_noise` of ``power`` and ``reference``
-    when the caller has it (several templates against one record)."""
+    when the caller has it (several templates against one record).
+
+    ``one_sided`` (default): in the bins where the reference is noise alone
+    (:func:`quiet_floor`) the difference is ``P - F`` against the noise floor ``F``
+    there with variance ``G^2`` (``G`` read from other bins than ``F``; elsewhere the
+    healthy power in ``v`` is at least the reference's excess over its noise where it
+    stands :data:`FLOOR_OUTLIER` over it, a line the model does not have): the
+    reference's own noise, which doubles the difference's variance, is left out where it
+    carries nothing to subtract (the model's healthy power decides which bins, so the
+    choice is independent of either spectrum's noise).  Measured on the detection
+    sweep's records before it was taken (docs/results.md, "what present means", item
+    14): a 0.3 ring crack at 50-70 rad/s on the carrier IAS at 0 dB, 3.3 on average over
+    10 realisations, stands 4.7-4.8; the healthy twins' spread 0.89-1.19."""
     p = np.asarray(power, dtype=float)
     r = np.asarray(reference, dtype=float)
     c = np.asarray(change, dtype=float)
@@ -155,6 +221,17 @@ def matched_power_test(power, reference, change, healthy, *, bins: int = TEMPLAT
                          f"{c.shape}, {h.shape}")
     s = pair_noise(p, r) if noise is None else np.asarray(noise, dtype=float)
     v = 2.0 * s ** 2 + 4.0 * h * s
+    d = p - r
+    if one_sided:
+        quiet, fl, weight = quiet_floor(r, h, s)
+        # a line the reference has and the model not: its power (the reference's
+        # excess) in the difference's variance, as the model's healthy lines are
+        # (where it stands FLOOR_OUTLIER over the noise: a weight chosen by the
+        # reference's own noise would bias the difference)
+        line = (r >= FLOOR_OUTLIER * s) & (h < QUIET_HEALTHY * s)
+        v = np.where(line, np.maximum(v, 2.0 * s ** 2 + 4.0 * (r - s) * s), v)
+        v = np.where(quiet, weight ** 2, v)
+        d = np.where(quiet, p - fl, d)
     ok = v > 0
     score = np.zeros_like(c)
     score[ok] = c[ok] ** 2 / v[ok]
@@ -164,5 +241,5 @@ def matched_power_test(power, reference, change, healthy, *, bins: int = TEMPLAT
         return 0.0, 0
     idx = np.argpartition(score, -k)[-k:]
     norm = math.sqrt(NOISE_CORRELATION * float(np.sum(score[idx])))
-    z = float(np.sum(c[idx] * (p[idx] - r[idx]) / v[idx])) / norm
+    z = float(np.sum(c[idx] * d[idx] / v[idx])) / norm
     return z, k

@@ -461,6 +461,10 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
     return out
 
 
+ONE_SIDED = True
+"""The model-matched test reads a quiet bin of the reference against the noise floor
+(:func:`epicycle.dsp.linepower.matched_power_test`'s ``one_sided``; measured against the
+two-sided statistic in docs/results.md, "what present means", item 14)."""
 MATCHED_P = 1e-2
 """False-alarm probability of the model-matched stage as a whole (:func:`_matched`: the
 best of its few tests, run only where nothing but weak evidence is present by its
@@ -470,7 +474,9 @@ and two sensors, -10/0/+10 dB, 20 noise realisations): the statistics' spread 0.
 the best of the three tests above 2.71 (this threshold) in 0, 3 and 5 of 180 trials
 (IAS, top, side sensor), above 3.40 (the threshold of 1e-3) in 0, 1 and 2; a 0.3 ring
 crack at 50-70 rad/s on the IAS at 0 dB stands 3.3-3.4 on average, found in about 50 %
-of trials at 3.40 and 75 % at 2.71."""
+of trials at 3.40 and 75 % at 2.71.  With the one-sided statistic (:data:`ONE_SIDED`, the
+same 540 twin trials): spreads 0.89-1.19, the best above 2.71 in 3, 3 and 4 of 180; the
+ring crack 4.7-4.8, found in 30 of 30 (docs/results.md, item 14)."""
 
 
 def _weak(a, families) -> bool:
@@ -503,7 +509,11 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
     was tested (for the output's ``matched``), or None where nothing could be."""
     from scipy.stats import norm
 
-    from epicycle.dsp.linepower import matched_power_test, pair_noise, predicted_lines
+    from epicycle.dsp.linepower import (
+        matched_power_test,
+        pair_noise,
+        predicted_lines,
+    )
     from epicycle.severity import calibration_channel, template
     try:
         channel = calibration_channel(sc.data, record_channel, given, frame)
@@ -526,7 +536,8 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
                 left.append({"family": fam.name, "kind": kind, "reason": "the template run's "
                              f"spectrum has {t[0].size} bins, the record's {p_rec.size}"})
                 continue
-            z, k = matched_power_test(p_rec, p_ref, t[0], t[1], noise=noise)
+            z, k = matched_power_test(p_rec, p_ref, t[0], t[1], noise=noise,
+                                      one_sided=ONE_SIDED)
             tests.append({"family": fam.name, "kind": kind, "z": round(z, 3), "bins": k,
                           "template": {t[3]: t[2]}})
             templates[(fam.name, kind)] = t
@@ -908,13 +919,17 @@ def _order(f, amplitude, base_specs, fam, reference, cache, kw, df, present_bins
 
     An order whose confirming lines all lie on a present family's is not claimed beside
     it, unless that family's confirming lines lie on the order's too (its line set, or
-    its modulation's comb as far as the comb runs: :func:`epicycle.dsp.bands.on_comb`)
-    and the order scores higher: then the order stands and that family is beaten
+    its modulation's comb as far as the comb runs: :func:`epicycle.dsp.bands.off_comb`),
+    all but lines that would not make it present on their own
+    (:func:`epicycle.dsp.bands.stands_alone`: one sideband of its third harmonic, 12 dB
+    over the median, beside a cage comb of 64 harmonics, kept a ball spall against a
+    ball waviness of order 14 scoring 34.6 dB to its 11.1), and the order scores
+    higher: then the order stands and that family is beaten
     (measured: a ball waviness of order 14, 8 um at 70 rad/s, lines on the ball spall's
     catalogue at 7 and 14 times its fundamental, scoring 34.5 dB, and the spall's own
     lines on the waviness's cage comb of 64 harmonics and their sidebands, 9.6 dB: the
     spall was named in every realisation)."""
-    from epicycle.dsp.bands import on_comb
+    from epicycle.dsp.bands import off_comb, stands_alone
     joint = {x.fault: x for x in assess_faults(f, amplitude, base_specs + [fam.spec],
                                                reference=reference, metrics_cache=cache,
                                                comb=raw_spectrum, **kw)}
@@ -930,9 +945,10 @@ def _order(f, amplitude, base_specs, fam, reference, cache, kw, df, present_bins
             rest = [x for x in b.confirming if not lines_on([x], mine, df, nominal=True)]
             centres = [x.peak_hz for x in a.confirming if x.mod == 0]
             ref = kw.get("reference_db")
-            if not rest or on_comb(f, amplitude, rest, fam.spec, centres, reference=reference,
-                                   exclude={int(round(x.peak_hz / df)) for x in b.confirming},
-                                   **({"reference_db": ref} if ref is not None else {})):
+            left = off_comb(f, amplitude, rest, fam.spec, centres, reference=reference,
+                            exclude={int(round(x.peak_hz / df)) for x in b.confirming},
+                            **({"reference_db": ref} if ref is not None else {}))
+            if not stands_alone(left, df):
                 beaten.append(p)
         by = next((p for p in by_all if p not in beaten), None)
         present_bins = {p: v for p, v in present_bins.items() if p not in beaten}

@@ -465,3 +465,48 @@ def test_a_searched_order_beats_a_present_family_whose_lines_are_its_own():
         F, spectrum({**{l * s: 18.0 for l in (1, 2, 3)}, **w, **p}, seed=5), fams, **kw)}
     assert res["p_spall"].present and not res["w_7"].present
     assert "also p_spall's" in res["w_7"].reason
+
+
+def test_an_order_beats_a_family_whose_lines_off_its_comb_would_not_stand_alone():
+    """The nesting rule counts what is left of the family off the order's lines and
+    running comb (dsp.bands.off_comb) by the presence rule (stands_alone; measured: one
+    sideband of a ball spall's third harmonic, 12 dB over the median, off a ball
+    waviness's cage comb of 64 harmonics, kept the spall named): one off-comb sideband
+    is not enough, two off-comb harmonics are."""
+    from epicycle.diagnose import assess_families
+    from epicycle.dsp.bands import BandMetric, stands_alone
+    from epicycle.lines import DiagnosisFamily
+    s = 2.0
+    spall = FaultSpec("p_spall", 7.0, s, 4, 1, extra=((s, 3, True),), required=True,
+                      slip=False)
+    wavy = FaultSpec("w_10", 70.0, s, 3, 1, extra=((s, 3, True),), required=True, slip=False)
+    cat = tuple(k * 7.0 + l * s for k in range(1, 60) for l in range(-3, 4))
+    fams = {"p_spall": DiagnosisFamily(spall, "ball", ("ball_spall",), lines_hz=cat,
+                                       impulsive=True, impacts=True),
+            "w_10": DiagnosisFamily(wavy, "ball", ("ball_waviness",), 10, (10,),
+                                    lines_hz=tuple(k * 70.0 + l * s for k in (1, 2, 3)
+                                                   for l in (-1, 0, 1)))}
+    kw = dict(tolerance=0.0, line_db=12.0, reference=(F, spectrum({}, seed=9)))
+    w = {k * 70.0 + l * s: 32.0 for k in (1, 2, 3) for l in (-1, 0, 1)}
+    # the spall's even harmonics (14, 28 Hz) and their sidebands are on the comb of 2 Hz
+    p = {k * 7.0 + l * s: 18.0 for k in (2, 4) for l in (-1, 0, 1)}
+    comb = {l * s: 18.0 for l in range(1, 61)}
+    one_off = {21.0 + s: 18.0}                   # a sideband of the third harmonic
+    res = {r.fault: r for r in assess_families(
+        F, spectrum({**comb, **w, **p, **one_off}, seed=5), fams, **kw)}
+    assert res["w_10"].present and not res["p_spall"].present, \
+        (res["w_10"].reason, res["p_spall"].reason)
+    two_off = {7.0: 18.0, 21.0: 18.0}            # the first and third harmonics
+    res = {r.fault: r for r in assess_families(
+        F, spectrum({**comb, **w, **p, **two_off}, seed=5), fams, **kw)}
+    assert res["p_spall"].present and not res["w_10"].present, \
+        (res["w_10"].reason, res["p_spall"].reason)
+
+    def line(k, mod, l):
+        hz = 7.0 * k + l * s
+        return BandMetric("x", k, l, hz, hz, 10.0, 1.0, 20.0, mod=mod)
+
+    assert not stands_alone([line(3, 1, 1)], DF)
+    assert stands_alone([line(1, 0, 0), line(3, 0, 0)], DF)
+    assert stands_alone([line(1, 0, 0), line(1, 1, -1), line(1, 1, 1)], DF)
+    assert not stands_alone([line(1, 0, 0), line(1, 1, 1)], DF)

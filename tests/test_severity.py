@@ -201,17 +201,56 @@ def test_the_matched_power_test_is_standard_normal_without_the_fault(rng):
         z = (rng.normal(size=n) + 1j * rng.normal(size=n)) / math.sqrt(2.0)
         return np.abs(np.sqrt(lines) + z) ** 2
 
-    null = np.array([matched_power_test(power(healthy), power(healthy), change, healthy)[0]
-                     for _ in range(300)])
-    assert abs(null.mean()) < 0.15 and null.std() < 1.0
-    faulty = [matched_power_test(power(healthy + change), power(healthy), change, healthy)[0]
-              for _ in range(100)]
-    # the deflection sqrt(sum c^2 / v / NOISE_CORRELATION), v = 2 s^2 + 4 H s (s = 1)
-    expected = math.sqrt(np.sum(change ** 2 / (2 + 4 * healthy)) / NOISE_CORRELATION)
-    assert np.median(faulty) == pytest.approx(expected, rel=0.2)
-    other = [matched_power_test(power(healthy + change), power(healthy), wrong, healthy)[0]
-             for _ in range(100)]
-    assert abs(np.mean(other)) < 0.3
+    for one_sided in (True, False):
+        null = np.array([matched_power_test(power(healthy), power(healthy), change, healthy,
+                                            one_sided=one_sided)[0] for _ in range(300)])
+        assert abs(null.mean()) < 0.15 and null.std() < 1.0
+        faulty = [matched_power_test(power(healthy + change), power(healthy), change, healthy,
+                                     one_sided=one_sided)[0] for _ in range(100)]
+        # the deflection sqrt(sum c^2 / v / NOISE_CORRELATION), v = 2 s^2 + 4 H s (s = 1),
+        # one-sided v = s^2 where the reference is noise alone (every bin of the change)
+        v = np.where(healthy > 0, 2 + 4 * healthy, 1.0 if one_sided else 2.0)
+        expected = math.sqrt(np.sum(change ** 2 / v) / NOISE_CORRELATION)
+        assert np.median(faulty) == pytest.approx(expected, rel=0.2)
+        other = [matched_power_test(power(healthy + change), power(healthy), wrong, healthy,
+                                    one_sided=one_sided)[0] for _ in range(100)]
+        assert abs(np.mean(other)) < 0.3
+
+
+def test_the_one_sided_statistic_gains_where_the_reference_is_noise_and_stays_unbiased(rng):
+    """Where the reference is noise alone the one-sided statistic reads the record
+    against the noise floor: sqrt(2) more deflection on a change in quiet bins, none
+    lost where the change sits on healthy lines; unbiased on coloured noise (a floor
+    that falls 10 dB across the band) and with lines the model does not have in both
+    the record and the reference (FLOOR_OUTLIER keeps them out of the quiet bins, their
+    power is in the variance)."""
+    from epicycle.dsp.linepower import matched_power_test, quiet_floor
+    n = 6000
+    level = 10 ** (-np.linspace(0.0, 1.0, n))          # coloured noise power
+    healthy = np.zeros(n)
+    healthy[150::400] = 40.0
+    unmodelled = np.zeros(n)
+    unmodelled[275::500] = 60.0                        # in both spectra, not in `healthy`
+    change = np.zeros(n)
+    change[60::23] = 0.25 * level[60::23]
+
+    def power(lines):
+        z = (rng.normal(size=n) + 1j * rng.normal(size=n)) / math.sqrt(2.0)
+        return np.abs(np.sqrt(lines) + np.sqrt(level) * z) ** 2
+
+    q, floor, weight = quiet_floor(power(healthy + unmodelled), healthy, level)
+    assert not q[275::500].any() and not q[150::400].any() and q.mean() > 0.9
+    inner = slice(300, n - 300)
+    for f in (floor, weight):      # ~100 bins a window: 10 % each, ~13 windows
+        assert np.mean(f[inner] / level[inner]) == pytest.approx(1.0, abs=0.1)
+    null = np.array([matched_power_test(power(healthy + unmodelled),
+                                        power(healthy + unmodelled), change, healthy)[0]
+                     for _ in range(200)])
+    assert abs(null.mean()) < 0.2 and 0.8 < null.std() < 1.2
+    gain = [np.median([matched_power_test(power(healthy + change), power(healthy), change,
+                                          healthy, one_sided=o)[0] for _ in range(100)])
+            for o in (True, False)]
+    assert gain[0] / gain[1] == pytest.approx(math.sqrt(2.0), rel=0.15)
 
 
 def test_a_template_predicts_lines_where_it_adds_power_above_the_noise():
