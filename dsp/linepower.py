@@ -118,6 +118,10 @@ QUIET_HEALTHY = 0.01
 noise (the model decides, not the reference's level: a choice by the reference's own
 bins would keep out its high noise and leave the statistic biased, measured 0.3-1.2
 standard deviations low on the detection twins with a 3-times-the-noise rule) ..."""
+FLOOR_LEVEL = 1.5
+"""How far a local noise power (a 51-bin median) may stand from the floor for a bin to be
+read against the floor (:func:`quiet_floor`): about two standard errors of that median
+(20 % each); 10-14 % of the bins of pure coloured noise fall outside it."""
 FLOOR_OUTLIER = 10.0
 """... and the reference at the bin and its two neighbours below this many times the
 noise power (a line the model does not have; pure noise exceeds it with probability
@@ -125,28 +129,37 @@ noise power (a line the model does not have; pure noise exceeds it with probabil
 left is the noise's, 0.05 % low)."""
 
 
-def quiet_floor(reference, healthy, noise):
+def quiet_floor(reference, healthy, record=None):
     """``(quiet, floor, weight)``: the bins where the reference is noise alone, the noise
     floor to read a record's power against there, and an independent estimate of it for
     the statistic's weights.
 
-    *quiet*: the template's healthy power below :data:`QUIET_HEALTHY` of the noise and
-    the reference at the bin and its two neighbours below :data:`FLOOR_OUTLIER` of it;
-    *floor*: the mean of the reference's bins where the healthy power is as small and
-    the reference below :data:`FLOOR_OUTLIER` of the noise, within :data:`FLOOR_BINS` of
-    each bin, over the bins of index 0 mod 4; *weight*: the same over those of index 2
-    mod 4 (two bins apart: a Hann spectrum's power correlation there is 1/36).  A mean,
-    not a median: the median of a spectrum with lines stands above its noise (it cost
-    the statistic about one standard deviation on the gearbox's records), and a mean of
-    bins chosen by the model's healthy lines, not by their own level, is the noise's.
-    Two estimates from disjoint bins: ``c (P - F) / F^2`` with one ``F`` is biased by
-    ``2 var(F) / F`` a bin (``E 1/F^2`` against ``E 1/F``: 0.2 standard deviations over
-    1000 bins), with ``F`` and ``G`` independent it is not.  Where fewer than 25 such
-    bins of either set are near, no bin is quiet."""
+    *floor*: the mean of the reference's bins where the template's healthy power is
+    below :data:`QUIET_HEALTHY` of the reference's noise power (:func:`noise_power`) and
+    the reference below :data:`FLOOR_OUTLIER` of it, within :data:`FLOOR_BINS` of each
+    bin, over the bins of index 0 mod 4; *weight*: the same over those of index 2 mod 4
+    (two bins apart: a Hann spectrum's power correlation there is 1/36).  *quiet*: such
+    a bin whose neighbours are below :data:`FLOOR_OUTLIER` of the noise too, where the
+    reference's local noise power is the floor's within :data:`FLOOR_LEVEL` (a spectrum
+    whose level changes within the floor's window is read as it was) and, with
+    ``record``, the record's local noise power is not above the floor by more than
+    :data:`FLOOR_LEVEL` (measured: an outer spall's impacts raise the top sensor's
+    spectrum 25-fold around 985 Hz, where a ring crack's template has little power; read
+    against the reference's floor there, the ring crack stood z = 412 on that record).
+    Every choice is the reference's or the model's but the last, a median of 51 of the
+    record's bins.
+
+    A mean, not a median: the median of a spectrum with lines stands above its noise (it
+    cost the statistic about one standard deviation on the gearbox's records), and a
+    mean of bins chosen by the model's healthy lines, not by their own level, is the
+    noise's.  Two estimates from disjoint bins: ``c (P - F) / F^2`` with one ``F`` is
+    biased by ``2 var(F) / F`` a bin (``E 1/F^2`` against ``E 1/F``: 0.2 standard
+    deviations over 1000 bins), with ``F`` and ``G`` independent it is not.  Where fewer
+    than 25 such bins of either set are near, no bin is quiet."""
     from scipy.ndimage import maximum_filter1d, uniform_filter1d
     r = np.asarray(reference, dtype=float)
     h = np.maximum(np.asarray(healthy, dtype=float), 0.0)
-    s = np.asarray(noise, dtype=float)
+    s = noise_power(r)
     clear = h < QUIET_HEALTHY * s
     use = clear & (r < FLOOR_OUTLIER * s)
     m = 2 * FLOOR_BINS + 1
@@ -158,8 +171,13 @@ def quiet_floor(reference, healthy, noise):
         total = uniform_filter1d(np.where(u, r, 0.0), m, mode="nearest") * m
         enough &= count >= 25
         means.append(np.where(count >= 25, total / np.maximum(count, 1.0), s))
-    quiet = clear & (maximum_filter1d(r, size=3, mode="nearest") < FLOOR_OUTLIER * s) & enough
-    return quiet, means[0], means[1]
+    g = means[1]
+    level = (s < FLOOR_LEVEL * g) & (s * FLOOR_LEVEL > g)
+    if record is not None:
+        level &= noise_power(np.asarray(record, dtype=float)) < FLOOR_LEVEL * g
+    quiet = clear & (maximum_filter1d(r, size=3, mode="nearest") < FLOOR_OUTLIER * s) \
+        & enough & level
+    return quiet, means[0], g
 
 
 def predicted_lines(change, healthy, noise, bins_at, *, sd: float = None):
@@ -223,7 +241,7 @@ def matched_power_test(power, reference, change, healthy, *, bins: int = TEMPLAT
     v = 2.0 * s ** 2 + 4.0 * h * s
     d = p - r
     if one_sided:
-        quiet, fl, weight = quiet_floor(r, h, s)
+        quiet, fl, weight = quiet_floor(r, h, p)
         # a line the reference has and the model not: its power (the reference's
         # excess) in the difference's variance, as the model's healthy lines are
         # (where it stands FLOOR_OUTLIER over the noise: a weight chosen by the

@@ -204,7 +204,7 @@ def test_the_matched_power_test_is_standard_normal_without_the_fault(rng):
     for one_sided in (True, False):
         null = np.array([matched_power_test(power(healthy), power(healthy), change, healthy,
                                             one_sided=one_sided)[0] for _ in range(300)])
-        assert abs(null.mean()) < 0.15 and null.std() < 1.0
+        assert abs(null.mean()) < 0.2 and null.std() < 1.0     # standard error 0.05
         faulty = [matched_power_test(power(healthy + change), power(healthy), change, healthy,
                                      one_sided=one_sided)[0] for _ in range(100)]
         # the deflection sqrt(sum c^2 / v / NOISE_CORRELATION), v = 2 s^2 + 4 H s (s = 1),
@@ -220,7 +220,8 @@ def test_the_matched_power_test_is_standard_normal_without_the_fault(rng):
 def test_the_one_sided_statistic_gains_where_the_reference_is_noise_and_stays_unbiased(rng):
     """Where the reference is noise alone the one-sided statistic reads the record
     against the noise floor: sqrt(2) more deflection on a change in quiet bins, none
-    lost where the change sits on healthy lines; unbiased on coloured noise (a floor
+    lost where the change sits on healthy lines; a record raised over a band by another
+    fault not read against the reference's floor there; unbiased on coloured noise (a floor
     that falls 10 dB across the band) and with lines the model does not have in both
     the record and the reference (FLOOR_OUTLIER keeps them out of the quiet bins, their
     power is in the variance)."""
@@ -238,8 +239,9 @@ def test_the_one_sided_statistic_gains_where_the_reference_is_noise_and_stays_un
         z = (rng.normal(size=n) + 1j * rng.normal(size=n)) / math.sqrt(2.0)
         return np.abs(np.sqrt(lines) + np.sqrt(level) * z) ** 2
 
-    q, floor, weight = quiet_floor(power(healthy + unmodelled), healthy, level)
-    assert not q[275::500].any() and not q[150::400].any() and q.mean() > 0.9
+    q, floor, weight = quiet_floor(power(healthy + unmodelled), healthy,
+                                   power(healthy + unmodelled))
+    assert not q[275::500].any() and not q[150::400].any() and q.mean() > 0.8
     inner = slice(300, n - 300)
     for f in (floor, weight):      # ~100 bins a window: 10 % each, ~13 windows
         assert np.mean(f[inner] / level[inner]) == pytest.approx(1.0, abs=0.1)
@@ -251,6 +253,13 @@ def test_the_one_sided_statistic_gains_where_the_reference_is_noise_and_stays_un
                                           healthy, one_sided=o)[0] for _ in range(100)])
             for o in (True, False)]
     assert gain[0] / gain[1] == pytest.approx(math.sqrt(2.0), rel=0.15)
+    # another fault's broadband power in the record (a spall's impacts exciting a
+    # resonance: 25 times the noise over 300 bins) is not read as the template's
+    band = np.zeros(n)
+    band[2000:2300] = 24.0 * level[2000:2300]
+    raised = [matched_power_test(power(healthy + band), power(healthy), change, healthy,
+                                 one_sided=o)[0] for o in (True, False) for _ in range(20)]
+    assert np.median(raised[:20]) < 2.0 and np.median(raised[:20]) < np.median(raised[20:]) + 1.0
 
 
 def test_a_template_predicts_lines_where_it_adds_power_above_the_noise():
