@@ -28,15 +28,18 @@ The method, for one present family of a planetary diagnosis with ``--gearbox``:
    afterwards.
 3. **The estimate**: the record's line power on the curve (:func:`invert`: monotone
    cubic in the logs of size and power), its 95 %
-   interval the curve's values at the line power +/- 1.96 of its standard deviation.
+   interval the curve's values at the line power +/- 1.96 of its standard deviation
+   (``interval_95_noise``), widened by the curve's own error (:func:`curve_error`, each
+   grid point read back from the others; ``curve_error``) in quadrature
+   (``interval_95``).
    Below the healthy machine's line power the estimate is 0; above the curve's largest
    size it is only a lower bound (``estimate`` None, ``interval_95[1]`` None).
 
 What the estimate assumes (said in its ``assumes`` and ``note``): the scenario's machine,
 load and sensor; the kind's assumed values (``SeveritySpec.assumes``); the family's order
-and gear.  Only the noise enters the interval; the model's own error (a measured
-machine's damping, transfer path and load) does not, so on a measured record the
-interval is a lower bound of the uncertainty.
+and gear.  The noise and the curve's read-back error enter the interval; the model's own
+error (a measured machine's damping, transfer path and load) does not, so on a measured
+record the interval is a lower bound of the uncertainty.
 """
 
 from __future__ import annotations
@@ -250,7 +253,10 @@ def estimate(sc, family, *, signal_power: float, signal_variance: float, n_lines
     hi = invert(signal_power + Z95 * sigma, sizes, powers)
     out["estimate"] = est
     # a lower end above the curve's top is only known to be at least that size
-    out["interval_95"] = [lo if lo is not None else sizes[-1], hi]
+    out["interval_95_noise"] = [lo if lo is not None else sizes[-1], hi]
+    err = curve_error(sizes, powers)
+    out["curve_error"] = err
+    out["interval_95"] = widen(est, out["interval_95_noise"], err)
     if est is None:
         out["reason"] = (f"the line power is above the calibration's at {spec.key} = "
                          f"{sizes[-1]:.4g} {unit}: the size is at least the interval's lower "
@@ -330,6 +336,52 @@ def from_record(x, *, fs: float, sc, family, lines_hz, steps: dict, reference=No
                     n_lines=n_lines, feature=feature, fs=fs,
                     n=x.size, f_c=sc.frequencies["f_c"] if f_c is None else f_c,
                     channel=channel, progress=progress, kind=kind)
+
+
+def curve_error(sizes, powers) -> float | None:
+    """The calibration curve's own error, relative (a standard deviation of the log of
+    the size): each interior point of its log-log part left out and read back from the
+    rest (:func:`invert`), the root mean square of the log ratios.  The point's
+    neighbours are then twice the grid's spacing apart, so this overstates the error of
+    the curve through every point; it stands for the errors the noise does not make (the
+    interpolation, the record's deterministic difference from the calibration run, the
+    line set), which held the noise-only interval from the truth in 14 of 60 spall trials
+    and every ball waviness trial (docs/results.md, "Severity").  None with fewer than
+    three points of positive size."""
+    sizes = [float(v) for v in sizes]
+    powers = [float(v) for v in powers]
+    start = 1 if sizes and sizes[0] == 0.0 else 0
+    idx = list(range(start + 1, len(sizes) - 1))
+    if len(sizes) - start < 3 or not idx:
+        return None
+    logs = []
+    for j in idx:
+        rest_s = sizes[start:j] + sizes[j + 1:]
+        rest_p = powers[start:j] + powers[j + 1:]
+        back = invert(powers[j], rest_s, rest_p)
+        if back is None or back <= 0.0:
+            continue
+        logs.append(math.log(back / sizes[j]))
+    if not logs:
+        return None
+    return float(math.sqrt(sum(v * v for v in logs) / len(logs)))
+
+
+def widen(estimate, interval, error) -> list:
+    """The noise's 95 % interval ``[lo, hi]`` around ``estimate`` with the curve's relative
+    ``error`` (:func:`curve_error`) added in quadrature to each side's log half-width;
+    unchanged where there is no estimate, no error or an end at 0 or unbounded."""
+    lo, hi = interval
+    if estimate is None or not estimate or error is None:
+        return [lo, hi]
+    e = Z95 * float(error)
+
+    def side(end, sign):
+        if end is None or end <= 0.0:
+            return end
+        d = abs(math.log(end / estimate))
+        return float(estimate * math.exp(sign * math.sqrt(d * d + e * e)))
+    return [side(lo, -1.0), side(hi, 1.0)]
 
 
 def _rising(powers) -> int:

@@ -333,3 +333,27 @@ def test_matched_needs_a_gearbox_and_a_reference(tmp_path, rng):
              str(ROOT / "scenarios" / "default.toml"), "--matched")
     assert p.returncode == 2 and "--matched needs --gearbox" in p.stderr
     assert len(p.stderr.strip().splitlines()) == 1 and "Traceback" not in p.stderr
+
+
+def test_the_curve_s_read_back_error_widens_the_interval():
+    """curve_error: nil on an exact power law (the log-log cubic reads every point back),
+    the log ratio's rms where a point sits off its neighbours' curve; widen adds it in
+    quadrature to each side of the noise's interval and leaves a 0 estimate, a missing
+    error and an open end alone."""
+    sizes = [0.0, 1.0, 2.0, 4.0, 8.0, 12.0, 16.0]
+    assert sev.curve_error(sizes, [0.1] + [s ** 2 for s in sizes[1:]]) < 1e-9
+    kinked = [0.1, 1.0, 4.0, 16.0, 80.0, 150.0, 250.0]
+    err = sev.curve_error(sizes, kinked)
+    # by hand: 4 read back from 2 and 8 on the cubic through the others, ...
+    backs = [math.log(sev.invert(kinked[j], sizes[1:j] + sizes[j + 1:],
+                                 kinked[1:j] + kinked[j + 1:]) / sizes[j]) for j in (2, 3, 4, 5)]
+    assert err == pytest.approx(math.sqrt(np.mean(np.square(backs))))
+    assert 0.01 < err < 0.5
+    assert sev.curve_error([0.0, 1.0, 2.0], [0.0, 1.0, 4.0]) is None   # no interior point
+    lo, hi = sev.widen(6.0, [5.9, 6.1], 0.03)
+    assert lo < 5.9 and hi > 6.1
+    assert math.log(6.0 / lo) == pytest.approx(math.hypot(math.log(6.0 / 5.9),
+                                                          sev.Z95 * 0.03))
+    assert sev.widen(6.0, [5.9, 6.1], None) == [5.9, 6.1]
+    assert sev.widen(0.0, [0.0, 1.0], 0.1) == [0.0, 1.0]
+    assert sev.widen(6.0, [5.0, None], 0.1)[1] is None
