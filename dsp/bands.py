@@ -727,16 +727,17 @@ def assess_faults(f, amplitude, faults, *, tolerance: float = 0.02,
                    if {b.l for b in side + weak if b.k == k} == {-1, 1}]
         used = [b for b in weak if b.k in pair_ks]
         own = own + used
-        # the fundamental with both first sidebands: three lines at the family's own
-        # spacing where other families' high harmonics are sparse
-        pairs = 1 in pair_ks
+        # two distinct harmonics, or the fundamental with both first sidebands: three
+        # lines at the family's own spacing where other families' high harmonics are
+        # sparse (stands_alone, the one statement of the rule)
+        alone = stands_alone(own, df)
         present, reason, by_comb = False, "", False
         if fs_.reference:
             reason = "reference family (not a fault)"
         elif fs_.needs_reference and reference is None:
             reason = ("its lines are also the healthy machine's; give a healthy reference to "
                       "tell them apart")
-        elif n_harm < 2 and not pairs and n in combs and combs[n][0] > combs[n][1]:
+        elif not alone and n in combs and combs[n][0] > combs[n][1]:
             present = True
             stat, thr, lines = combs[n]
             own = own + [b for b in lines if all(abs(b.peak_hz - o.peak_hz) > df for o in own)]
@@ -744,7 +745,7 @@ def assess_faults(f, amplitude, faults, *, tolerance: float = 0.02,
                       f"{stat:.1f}, above {thr:.1f} (noise exceeds it with probability "
                       f"{COMB_P:g}); {len(lines)} of them stand 6 dB")
             by_comb = True
-        elif n_harm < 2 and not pairs:
+        elif not alone:
             reason = (f"{n_harm} of its harmonics stand {line_db:g} dB above the local "
                       "median and are its own (2 needed, or the first with both first sidebands)")
         elif fs_.required and fs_.modulations() and not side and not pair_ks:

@@ -99,13 +99,17 @@ def noise_power(power, half_width: int = BACKGROUND_BINS):
     return median_filter(p, size=m, mode="nearest") / expected_median(m)
 
 
-def pair_noise(power, reference):
+def pair_noise(power, reference, *, parts: bool = False):
     """The noise power per bin of a record's and its reference's power spectra: from
     both (a weight from one alone biases the difference), each's median read as an
     exponential's (the mean of two spectra is not exponential: its median is 21 %
-    higher, which cost a quarter of the statistic)."""
-    return 0.5 * (noise_power(np.asarray(power, dtype=float))
-                  + noise_power(np.asarray(reference, dtype=float)))
+    higher, which cost a quarter of the statistic).  ``parts``: also each spectrum's own
+    (:func:`noise_power`), ``(noise, (record's, reference's))``, for
+    :func:`matched_power_test`'s ``levels``."""
+    rec = noise_power(np.asarray(power, dtype=float))
+    ref = noise_power(np.asarray(reference, dtype=float))
+    noise = 0.5 * (rec + ref)
+    return (noise, (rec, ref)) if parts else noise
 
 
 FLOOR_BINS = 200
@@ -116,20 +120,20 @@ bin's (a mean of ~400 bins is 5 % off)."""
 QUIET_HEALTHY = 0.01
 """A bin is quiet where the template's healthy power is below this fraction of the
 noise (the model decides, not the reference's level: a choice by the reference's own
-bins would keep out its high noise and leave the statistic biased, measured 0.3-1.2
+bins would keep out its high noise and leave the statistic biased, measured 0.4-1.2
 standard deviations low on the detection twins with a 3-times-the-noise rule) ..."""
-FLOOR_LEVEL = 1.5
-"""How far a local noise power (a 51-bin median) may stand from the floor for a bin to be
-read against the floor (:func:`quiet_floor`): about two standard errors of that median
-(20 % each); 10-14 % of the bins of pure coloured noise fall outside it."""
 FLOOR_OUTLIER = 10.0
 """... and the reference at the bin and its two neighbours below this many times the
 noise power (a line the model does not have; pure noise exceeds it with probability
 4.5e-5 a bin).  The floor is the mean of such reference bins (the mean of what is
 left is the noise's, 0.05 % low)."""
+FLOOR_LEVEL = 1.5
+"""How far a local noise power (a 51-bin median) may stand from the floor for a bin to be
+read against the floor (:func:`quiet_floor`): about two standard errors of that median
+(20 % each); 10-14 % of the bins of pure coloured noise fall outside it."""
 
 
-def quiet_floor(reference, healthy, record=None):
+def quiet_floor(reference, healthy, record=None, *, levels=None):
     """``(quiet, floor, weight)``: the bins where the reference is noise alone, the noise
     floor to read a record's power against there, and an independent estimate of it for
     the statistic's weights.
@@ -155,11 +159,13 @@ def quiet_floor(reference, healthy, record=None):
     noise's.  Two estimates from disjoint bins: ``c (P - F) / F^2`` with one ``F`` is
     biased by ``2 var(F) / F`` a bin (``E 1/F^2`` against ``E 1/F``: 0.2 standard
     deviations over 1000 bins), with ``F`` and ``G`` independent it is not.  Where fewer
-    than 25 such bins of either set are near, no bin is quiet."""
+    than 25 such bins of either set are near, no bin is quiet.  ``levels``: the record's
+    and the reference's :func:`noise_power` when the caller has them (several templates
+    against one record: the medians are most of the cost)."""
     from scipy.ndimage import maximum_filter1d, uniform_filter1d
     r = np.asarray(reference, dtype=float)
     h = np.maximum(np.asarray(healthy, dtype=float), 0.0)
-    s = noise_power(r)
+    s = noise_power(r) if levels is None else np.asarray(levels[1], dtype=float)
     clear = h < QUIET_HEALTHY * s
     use = clear & (r < FLOOR_OUTLIER * s)
     m = 2 * FLOOR_BINS + 1
@@ -173,8 +179,9 @@ def quiet_floor(reference, healthy, record=None):
         means.append(np.where(count >= 25, total / np.maximum(count, 1.0), s))
     g = means[1]
     level = (s < FLOOR_LEVEL * g) & (s * FLOOR_LEVEL > g)
-    if record is not None:
-        level &= noise_power(np.asarray(record, dtype=float)) < FLOOR_LEVEL * g
+    if record is not None or levels is not None:
+        rec = noise_power(np.asarray(record, dtype=float)) if levels is None else levels[0]
+        level &= np.asarray(rec, dtype=float) < FLOOR_LEVEL * g
     quiet = clear & (maximum_filter1d(r, size=3, mode="nearest") < FLOOR_OUTLIER * s) \
         & enough & level
     return quiet, means[0], g
@@ -201,7 +208,7 @@ def predicted_lines(change, healthy, noise, bins_at, *, sd: float = None):
 
 
 def matched_power_test(power, reference, change, healthy, *, bins: int = TEMPLATE_BINS,
-                       noise=None, one_sided: bool = True):
+                       noise=None, one_sided: bool = True, levels=None):
     """``(z, bins)``: a model-matched test of a power spectrum against a reference's.
 
     ``change`` is the power a fault is predicted to add per bin (a simulated faulty record's
@@ -217,7 +224,8 @@ def matched_power_test(power, reference, change, healthy, *, bins: int = TEMPLAT
     centred on ``sqrt(sum(c^2 / v))`` times the fault's size relative to the template's
     (power-domain matched filter: phase-free, so a record needs no common angular origin
     with the simulation).  ``noise``: :func:`pair_noise` of ``power`` and ``reference``
-    when the caller has it (several templates against one record).
+    when the caller has it (several templates against one record), ``levels`` its parts
+    (``pair_noise(..., parts=True)``).
 
     ``one_sided`` (default): in the bins where the reference is noise alone
     (:func:`quiet_floor`) the difference is ``P - F`` against the noise floor ``F``
@@ -228,8 +236,9 @@ def matched_power_test(power, reference, change, healthy, *, bins: int = TEMPLAT
     carries nothing to subtract (the model's healthy power decides which bins, so the
     choice is independent of either spectrum's noise).  Measured on the detection
     sweep's records before it was taken (docs/results.md, "what present means", item
-    14): a 0.3 ring crack at 50-70 rad/s on the carrier IAS at 0 dB, 3.3 on average over
-    10 realisations, stands 4.7-4.8; the healthy twins' spread 0.89-1.19."""
+    14; the level check of :func:`quiet_floor` came after): a 0.3 ring crack at 70 rad/s
+    on the carrier IAS at 0 dB, 3.3 on average over 10 realisations, stands 4.3 (9 of
+    10 above the threshold); in the detection sweep 0.80 -> 0.97 found at 40-70 rad/s."""
     p = np.asarray(power, dtype=float)
     r = np.asarray(reference, dtype=float)
     c = np.asarray(change, dtype=float)
@@ -241,7 +250,7 @@ def matched_power_test(power, reference, change, healthy, *, bins: int = TEMPLAT
     v = 2.0 * s ** 2 + 4.0 * h * s
     d = p - r
     if one_sided:
-        quiet, fl, weight = quiet_floor(r, h, p)
+        quiet, fl, weight = quiet_floor(r, h, p, levels=levels)
         # a line the reference has and the model not: its power (the reference's
         # excess) in the difference's variance, as the model's healthy lines are
         # (where it stands FLOOR_OUTLIER over the noise: a weight chosen by the

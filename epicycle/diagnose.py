@@ -475,8 +475,9 @@ the best of the three tests above 2.71 (this threshold) in 0, 3 and 5 of 180 tri
 (IAS, top, side sensor), above 3.40 (the threshold of 1e-3) in 0, 1 and 2; a 0.3 ring
 crack at 50-70 rad/s on the IAS at 0 dB stands 3.3-3.4 on average, found in about 50 %
 of trials at 3.40 and 75 % at 2.71.  With the one-sided statistic (:data:`ONE_SIDED`, the
-same 540 twin trials): spreads 0.89-1.19, the best above 2.71 in 3, 3 and 4 of 180; the
-ring crack 4.7-4.8, found in 30 of 30 (docs/results.md, item 14)."""
+same 540 twin trials, before its level check): spreads 0.89-1.19, the best above 2.71 in
+3, 3 and 4 of 180; in the detection sweep with the check, 4 of 270 twin trials named a
+tooth crack and the 0.3 ring crack was found in 0.97 (docs/results.md, item 14)."""
 
 
 def _weak(a, families) -> bool:
@@ -520,7 +521,7 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
     except ValueError as exc:
         return {"tests": [], "reason": f"not run: {exc}"}
     p_rec, p_ref = raw[0] ** 2, raw[1] ** 2
-    noise = pair_noise(p_rec, p_ref)
+    noise, levels = pair_noise(p_rec, p_ref, parts=True)
     tests, left, templates = [], [], {}
     for fam in families.values():
         if not fam.spec.comb or fam.impulsive:
@@ -537,7 +538,7 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
                              f"spectrum has {t[0].size} bins, the record's {p_rec.size}"})
                 continue
             z, k = matched_power_test(p_rec, p_ref, t[0], t[1], noise=noise,
-                                      one_sided=ONE_SIDED)
+                                      one_sided=ONE_SIDED, levels=levels)
             tests.append({"family": fam.name, "kind": kind, "z": round(z, 3), "bins": k,
                           "template": {t[3]: t[2]}})
             templates[(fam.name, kind)] = t

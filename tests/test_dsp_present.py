@@ -435,25 +435,36 @@ def test_a_family_on_a_present_family_s_running_comb_is_not_claimed_beside_it():
     assert got == {"ball", "inner"}
 
 
+def _nesting(spall_hz, order, s):
+    """The nesting rule's two families: a ball spall at ``spall_hz`` (catalogue ``k f + l
+    s``, ``k`` to the top, ``|l| <= 3``) and a ball waviness of ``order`` at ``order
+    spall_hz``, both with a listed modulation comb of ``s``; and the waviness's lines,
+    32 dB (its three harmonics and first sidebands)."""
+    from epicycle.lines import DiagnosisFamily
+    top = order * spall_hz
+    spall = FaultSpec("p_spall", spall_hz, s, 4, 1, extra=((s, 3, True),), required=True,
+                      slip=False)
+    wavy = FaultSpec(f"w_{order}", top, s, 3, 1, extra=((s, 3, True),), required=True,
+                     slip=False)
+    cat = tuple(k * spall_hz + l * s for k in range(1, int(400 / spall_hz))
+                for l in range(-3, 4))
+    fams = {"p_spall": DiagnosisFamily(spall, "ball", ("ball_spall",), lines_hz=cat,
+                                       impulsive=True, impacts=True),
+            f"w_{order}": DiagnosisFamily(wavy, "ball", ("ball_waviness",), order, (order,),
+                                          lines_hz=tuple(k * top + l * s for k in (1, 2, 3)
+                                                         for l in (-1, 0, 1)))}
+    return fams, {k * top + l * s: 32.0 for k in (1, 2, 3) for l in (-1, 0, 1)}
+
+
 def test_a_searched_order_beats_a_present_family_whose_lines_are_its_own():
     """Stage 2's nesting rule (the measured case: a ball waviness of order 14 on the ball
     spall's catalogue lines, the spall's own lines on the waviness's running cage comb):
     the order, scoring higher, stands and the family gives way; where the comb stops the
     family's lines are not the order's and the order is not claimed beside it."""
     from epicycle.diagnose import assess_families
-    from epicycle.lines import DiagnosisFamily
     s = 2.0
-    spall = FaultSpec("p_spall", 10.0, s, 4, 1, extra=((s, 3, True),), required=True,
-                      slip=False)
-    wavy = FaultSpec("w_7", 70.0, s, 3, 1, extra=((s, 3, True),), required=True, slip=False)
-    cat = tuple(k * 10.0 + l * s for k in range(1, 40) for l in range(-3, 4))
-    fams = {"p_spall": DiagnosisFamily(spall, "ball", ("ball_spall",), lines_hz=cat,
-                                       impulsive=True, impacts=True),
-            "w_7": DiagnosisFamily(wavy, "ball", ("ball_waviness",), 7, (7,),
-                                   lines_hz=tuple(k * 70.0 + l * s for k in (1, 2, 3)
-                                                  for l in (-1, 0, 1)))}
+    fams, w = _nesting(10.0, 7, s)
     kw = dict(tolerance=0.0, line_db=12.0, reference=(F, spectrum({}, seed=9)))
-    w = {k * 70.0 + l * s: 32.0 for k in (1, 2, 3) for l in (-1, 0, 1)}
     p = {k * 10.0 + l * s: 18.0 for k in (1, 2, 3, 4) for l in (-1, 0, 1)}
     comb = {l * s: 18.0 for l in range(1, 61)}
     res = {r.fault: r for r in assess_families(F, spectrum({**comb, **w, **p}, seed=5), fams,
@@ -475,19 +486,9 @@ def test_an_order_beats_a_family_whose_lines_off_its_comb_would_not_stand_alone(
     is not enough, two off-comb harmonics are."""
     from epicycle.diagnose import assess_families
     from epicycle.dsp.bands import BandMetric, stands_alone
-    from epicycle.lines import DiagnosisFamily
     s = 2.0
-    spall = FaultSpec("p_spall", 7.0, s, 4, 1, extra=((s, 3, True),), required=True,
-                      slip=False)
-    wavy = FaultSpec("w_10", 70.0, s, 3, 1, extra=((s, 3, True),), required=True, slip=False)
-    cat = tuple(k * 7.0 + l * s for k in range(1, 60) for l in range(-3, 4))
-    fams = {"p_spall": DiagnosisFamily(spall, "ball", ("ball_spall",), lines_hz=cat,
-                                       impulsive=True, impacts=True),
-            "w_10": DiagnosisFamily(wavy, "ball", ("ball_waviness",), 10, (10,),
-                                    lines_hz=tuple(k * 70.0 + l * s for k in (1, 2, 3)
-                                                   for l in (-1, 0, 1)))}
+    fams, w = _nesting(7.0, 10, s)
     kw = dict(tolerance=0.0, line_db=12.0, reference=(F, spectrum({}, seed=9)))
-    w = {k * 70.0 + l * s: 32.0 for k in (1, 2, 3) for l in (-1, 0, 1)}
     # the spall's even harmonics (14, 28 Hz) and their sidebands are on the comb of 2 Hz
     p = {k * 7.0 + l * s: 18.0 for k in (2, 4) for l in (-1, 0, 1)}
     comb = {l * s: 18.0 for l in range(1, 61)}

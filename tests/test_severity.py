@@ -282,6 +282,9 @@ def test_a_template_predicts_lines_where_it_adds_power_above_the_noise():
     p, r = rng.exponential(size=n), rng.exponential(size=n)
     assert matched_power_test(p, r, change, healthy) == \
         matched_power_test(p, r, change, healthy, noise=pair_noise(p, r))
+    noise, levels = pair_noise(p, r, parts=True)
+    assert matched_power_test(p, r, change, healthy) == \
+        matched_power_test(p, r, change, healthy, noise=noise, levels=levels)
 
 
 @pytest.mark.slow
