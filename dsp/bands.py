@@ -584,16 +584,24 @@ def off_comb(f, amplitude, lines, spec: FaultSpec, centres=(), *, reference=None
     return left
 
 
-def stands_alone(lines, df: float) -> bool:
+def stands_alone(lines, df: float, anchors=None) -> bool:
     """Whether ``lines`` (a family's confirming :class:`BandMetric`) would make it present
     by the line rule of :func:`assess_faults` on their own: two distinct standing
-    harmonics, or the first harmonic with both its first sidebands."""
+    harmonics, or the first harmonic with both its first sidebands.
+
+    ``anchors`` (harmonic numbers ``k``: the family's standing harmonics, wherever they
+    are) also counts both first sidebands of any of those harmonics among ``lines``, the
+    harmonic itself not needed among them: the family's modulation, three lines at its own
+    spacing, around a line another family shares (a rotating race's load-zone sidebands
+    ``2 BPFO^c +/- f_o^c`` beside an outer waviness whose comb holds ``2 BPFO^c`` but
+    makes no ``f_o^c`` sidebands)."""
     harm = [b for b in lines if b.mod == 0]
     if _distinct_lines(harm, df) >= 2:
         return True
-    ks = {b.k for b in harm}
-    return 1 in ks and {b.l for b in lines if b.mod == 1 and b.k == 1
-                        and abs(b.l) == 1} == {-1, 1}
+    ks = {b.k for b in harm} if anchors is None else {b.k for b in harm} | set(anchors)
+    first = ks if anchors is not None else ks & {1}
+    return any({b.l for b in lines if b.mod == 1 and b.k == k and abs(b.l) == 1} == {-1, 1}
+               for k in first)
 
 
 def _distinct_lines(bands, df) -> int:

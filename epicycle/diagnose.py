@@ -924,7 +924,10 @@ def _order(f, amplitude, base_specs, fam, reference, cache, kw, df, present_bins
     all but lines that would not make it present on their own
     (:func:`epicycle.dsp.bands.stands_alone`: one sideband of its third harmonic, 12 dB
     over the median, beside a cage comb of 64 harmonics, kept a ball spall against a
-    ball waviness of order 14 scoring 34.6 dB to its 11.1), and the order scores
+    ball waviness of order 14 scoring 34.6 dB to its 11.1; both first sidebands of one of
+    its standing harmonics count, the harmonic shared: an outer spall's ``2 BPFO^c +/-
+    f_o^c`` beside an outer waviness of order 7 whose harmonics took ``2 BPFO^c`` and
+    ``BPFO^c -/+ f_o^c`` within the slip, at 50 rad/s on the fixed sensor), and the order scores
     higher: then the order stands and that family is beaten
     (measured: a ball waviness of order 14, 8 um at 70 rad/s, lines on the ball spall's
     catalogue at 7 and 14 times its fundamental, scoring 34.5 dB, and the spall's own
@@ -949,7 +952,7 @@ def _order(f, amplitude, base_specs, fam, reference, cache, kw, df, present_bins
             left = off_comb(f, amplitude, rest, fam.spec, centres, reference=reference,
                             exclude={int(round(x.peak_hz / df)) for x in b.confirming},
                             **({"reference_db": ref} if ref is not None else {}))
-            if not stands_alone(left, df):
+            if not stands_alone(left, df, anchors={x.k for x in b.confirming if x.mod == 0}):
                 beaten.append(p)
         by = next((p for p in by_all if p not in beaten), None)
         present_bins = {p: v for p, v in present_bins.items() if p not in beaten}

@@ -573,19 +573,21 @@ def severity(out: Path, workers: int = 2, duration: float = 8.0, snrs=(0.0, 10.0
                     cell["diagnosed"].append(None if s is None else
                                              {"estimate": s.get("estimate"),
                                               "interval": s.get("interval_95"),
+                                              "interval_noise": s.get("interval_95_noise"),
                                               "order": hit.get("order")})
                     for name, sig in (("given", xs), ("healthy", hs)):
                         e = from_record(sig, fs=fs, sc=healthy, family=fam, lines_hz=lines,
                                         steps=default_steps(True), reference=hr,
                                         channel=channel, progress=False, kind=kind)
                         cell[name].append({"estimate": e.get("estimate"),
-                                           "interval": e.get("interval_95")})
+                                           "interval": e.get("interval_95"),
+                                           "interval_noise": e.get("interval_95_noise")})
                 row[f"{channel} {snr:g} dB"] = cell
         rows[label] = row
     t_diag = time.perf_counter() - t1
 
-    def covers(o, v):
-        lo, hi = o["interval"]
+    def covers(o, v, key="interval"):
+        lo, hi = o.get(key) or (None, None)
         return lo is not None and lo <= v and (hi is None or v <= hi)
 
     def summary(trials, truth):
@@ -594,7 +596,9 @@ def severity(out: Path, workers: int = 2, duration: float = 8.0, snrs=(0.0, 10.0
         if not got:
             return "-"
         med = f"{np.median(est) / truth:.2f}" if est else ">top"
-        return (f"{med} ({sum(covers(t, truth) for t in got)}/{len(got)})")
+        # the widened interval's coverage, then the noise-only interval's
+        return (f"{med} ({sum(covers(t, truth) for t in got)}/{len(got)}; "
+                f"{sum(covers(t, truth, 'interval_noise') for t in got)})")
 
     heads = [f"{c} {snr:g} dB" for c, _ in LOOP_CHANNELS for snr in snrs]
     md = ["# Severity against known sizes", "",
@@ -604,7 +608,8 @@ def severity(out: Path, workers: int = 2, duration: float = 8.0, snrs=(0.0, 10.0
           f"break an assumption), {duration:g} s at 20 kHz, {seeds} noise realisations per "
           "cell, against the healthy twin under other noise.  A cell: the median estimate "
           "over the truth (the trials in which one was made) and in how many of them the "
-          "95 % interval holds the truth.  *diagnosed*: the present entry of the true kind "
+          "95 % interval holds the truth (after `;` the noise-only interval's count, "
+          "`interval_95_noise`).  *diagnosed*: the present entry of the true kind "
           "(`diagnose --severity`; `-`: never present); *given*: the estimator at the true "
           "family's catalogue lines below 1 kHz; *healthy*: the same on the healthy twin "
           "(the truth is 0: the share of intervals from 0).  Simulation "

@@ -511,3 +511,47 @@ def test_an_order_beats_a_family_whose_lines_off_its_comb_would_not_stand_alone(
     assert stands_alone([line(1, 0, 0), line(3, 0, 0)], DF)
     assert stands_alone([line(1, 0, 0), line(1, 1, -1), line(1, 1, 1)], DF)
     assert not stands_alone([line(1, 0, 0), line(1, 1, 1)], DF)
+
+
+def test_a_family_keeps_its_modulation_round_a_line_the_order_shares():
+    """The lines off the order count the family's sideband pair round any of its standing
+    harmonics, the harmonic itself shared (measured: an outer spall on the fixed sensor
+    at 50 rad/s, ``2 BPFO^c`` on an outer waviness of order 7 whose harmonics are
+    ``BPFO^c -/+ f_o^c`` and ``2 BPFO^c`` within the slip, ``2 BPFO^c +/- f_o^c`` standing
+    off it: the waviness was named in 10 trials); one sideband each side of two
+    harmonics is not the pattern."""
+    from epicycle.diagnose import assess_families
+    from epicycle.dsp.bands import BandMetric, stands_alone
+    from epicycle.lines import DiagnosisFamily
+    f0, s, m = 20.0, 7.0, 37.0          # the spall's BPFO^c and f_o^c; the order's sidebands
+    spall = FaultSpec("p_spall", f0, s, 4, 2, required=True, slip=False)
+    wavy = FaultSpec("w_7", 2 * f0, m, 3, 1, slip=False)     # no modulation comb
+    top = tuple(k * 2 * f0 + l * m for k in (1, 2, 3) for l in (-1, 0, 1))
+    # the spall's catalogue holds the order's every line (as a fixed sensor's carrier
+    # sidebands make it dense), so that the order's confirming lines are all the spall's
+    cat = tuple(k * f0 + l * s for k in range(1, 9) for l in range(-2, 3)) + top
+    fams = {"p_spall": DiagnosisFamily(spall, "outer", ("outer_spall",), impulsive=True,
+                                       impacts=True, lines_hz=cat),
+            "w_7": DiagnosisFamily(wavy, "outer", ("outer_waviness",), 7, (7,),
+                                   lines_hz=top)}
+    kw = dict(tolerance=0.0, line_db=12.0, reference=(F, spectrum({}, seed=9)))
+    # the order's harmonics (the spall's second, fourth and sixth) and sidebands, 30 dB
+    shared = {hz: 30.0 for hz in top}
+    for own, named in (({33.0: 18.0, 47.0: 18.0}, "p_spall"),   # 2 f0 -/+ s
+                       ({33.0: 18.0, 73.0: 18.0}, "w_7")):      # 2 f0 - s, 4 f0 - s
+        res = {r.fault: r for r in assess_families(
+            F, spectrum({**shared, **own}, seed=5), fams, **kw)}
+        other = "w_7" if named == "p_spall" else "p_spall"
+        assert res[named].present and not res[other].present, \
+            (own, res[named].reason, res[other].reason)
+        assert named in res[other].reason, res[other].reason   # given way to it
+
+    def line(k, mod, l):
+        hz = f0 * k + l * s
+        return BandMetric("x", k, l, hz, hz, 10.0, 1.0, 20.0, mod=mod)
+
+    pair = [line(4, 0, 0), line(2, 1, -1), line(2, 1, 1)]
+    assert not stands_alone(pair, DF)                   # the presence rule: k = 1 only
+    assert stands_alone(pair, DF, anchors={2, 4})       # round a shared harmonic
+    assert not stands_alone(pair[:2], DF, anchors={2, 4})
+    assert not stands_alone(pair, DF, anchors={4})      # not round a standing harmonic
