@@ -187,6 +187,66 @@ def quiet_floor(reference, healthy, record=None, *, levels=None):
     return quiet, means[0], g
 
 
+HEALTHY_LINES = 5
+"""How many of the healthy spectrum's strongest lines :func:`level_ratio` compares."""
+LEVEL_MISMATCH = 1.15
+"""The power ratio (either way) between a record's and its reference's strongest healthy
+lines beyond which the reference is not the record's machine at the record's operating
+point (:func:`level_ratio`).  Measured (noise-free records at 50 rad/s, 80 N m, the 5
+strongest lines, 5 noise realisations each): the healthy twin 0.96-1.03 at 0 dB
+(0.86-1.16 at -10 dB), every tooth crack (0.3 and 0.15) and bearing fault 0.94-1.08 at
+0 dB, the same machine at 72 N m 1.19-1.27 (10 % less load: the lines' power goes with
+the square of the mesh force), a bearing clearance of 7 um against 5 um 0.96-1.06."""
+MISMATCH_SD = 3.0
+"""... and beyond this many standard deviations of the ratio's log (the noise's)."""
+
+
+def level_ratio(power, reference, healthy, noise, *, count: int = HEALTHY_LINES):
+    """``(ratio, sd)``: how much stronger a record's power spectrum is than its
+    reference's at the ``count`` strongest lines of a healthy spectrum (``healthy``,
+    e.g. the model's healthy run at the record's operating point; its local maxima above
+    the first bins), the exponential of the inverse-variance mean of the lines' log power
+    ratios (each line the bins within :data:`LINE_BINS` of it), and the standard deviation
+    of that log: from the noise (``noise``, per bin: a line's relative variance ``2
+    NOISE_CORRELATION s^2 / P`` in each spectrum), or the standard error of the lines'
+    log ratios where that is larger.  A ratio away from 1 beyond the
+    noise says the reference is not the record's machine at its load: what a test of
+    the record less its reference reads there is that difference, not a fault."""
+    p = np.asarray(power, dtype=float)
+    r = np.asarray(reference, dtype=float)
+    h = np.asarray(healthy, dtype=float)
+    s = np.asarray(noise, dtype=float)
+    if not (p.shape == r.shape == h.shape == s.shape) or p.ndim != 1:
+        raise ValueError(f"power, reference, healthy and noise must be 1-D of one length, "
+                         f"got {p.shape}, {r.shape}, {h.shape}, {s.shape}")
+    if not (isinstance(count, int) and count >= 1):
+        raise ValueError(f"count = {count!r} must be a whole number >= 1")
+    w = LINE_BINS
+    peaks = np.flatnonzero((h[1:-1] > h[:-2]) & (h[1:-1] >= h[2:])) + 1
+    peaks = peaks[(peaks > 2 * w + 1) & (peaks < h.size - w - 1)]
+    peaks = peaks[np.argsort(h[peaks])[::-1][:count]]
+    logs, var = [], []
+    for i in peaks:
+        a, b = p[i - w:i + w + 1].sum(), r[i - w:i + w + 1].sum()
+        n2 = s[i - w:i + w + 1].mean()
+        if a <= 0 or b <= 0:
+            continue
+        logs.append(math.log(a / b))
+        var.append(2.0 * NOISE_CORRELATION * n2 * (1.0 / a + 1.0 / b))
+    if not logs:
+        return 1.0, math.inf
+    wts = 1.0 / np.maximum(np.asarray(var), 1e-300)
+    mean = float(np.sum(wts * np.asarray(logs)) / np.sum(wts))
+    sd = float(math.sqrt(1.0 / np.sum(wts)))
+    if len(logs) > 1:
+        # the lines' own scatter, where larger: a load moves them together, while the
+        # noise, the reference's selection of its peaks and a fault's changes move them
+        # apart (an 8 um race waviness at -10 dB on the IAS read 1.19 at 5.2 noise
+        # standard deviations, 1.4 of its scatter's)
+        sd = max(sd, float(np.std(logs, ddof=1) / math.sqrt(len(logs))))
+    return math.exp(mean), sd
+
+
 def predicted_lines(change, healthy, noise, bins_at, *, sd: float = None):
     """Which of the bins ``bins_at`` (indices) a template predicts a line at: the
     predicted change of power there, within one bin, is ``sd`` (default

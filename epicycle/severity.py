@@ -399,8 +399,9 @@ def invert(power: float, sizes, powers) -> float | None:
     monotone cubic (``scipy.interpolate.PchipInterpolator``) through the log of the size
     against the log of the power, which a power law (line power ~ size^q, q about 2 for a
     linear response, more for a spall the balls start to drop into) makes straight; from
-    a healthy first point (size 0) to the next, linear in the root of the power.  0 below
-    the curve's first point, None above its last."""
+    a healthy first point (size 0), or any first points whose power is not positive (the
+    noise-corrected power of a small size can be), to the first positive one, linear in
+    the root of the power.  0 below the curve's first point, None above its last."""
     from scipy.interpolate import PchipInterpolator
     sizes = np.asarray(sizes, dtype=float)
     powers = np.asarray(powers, dtype=float)
@@ -408,10 +409,13 @@ def invert(power: float, sizes, powers) -> float | None:
         return float(sizes[0])
     if power > powers[-1]:
         return None
-    start = 1 if sizes[0] == 0.0 else 0
-    if start and power <= powers[1]:
-        r = np.sqrt(np.maximum(powers[:2], 0.0))
-        return float(np.interp(math.sqrt(power), r, sizes[:2]))
+    # the log-log part starts at the first point of positive size and power (the curve
+    # rises, so every later point is one too)
+    start = next((i for i in range(sizes.size) if sizes[i] > 0.0 and powers[i] > 0.0),
+                 sizes.size - 1)
+    if start and power <= powers[start]:
+        r = np.sqrt(np.maximum(powers[:start + 1], 0.0))
+        return float(np.interp(math.sqrt(max(power, 0.0)), r, sizes[:start + 1]))
     lp, ls = np.log(powers[start:]), np.log(sizes[start:])
     if lp.size == 1:
         return float(sizes[start])

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import csv
 import math
+from pathlib import Path
 
 import pytest
 
@@ -119,3 +120,20 @@ def test_the_pooled_table_sums_trials_over_the_operating_points():
     # 14 of 20 detected, 1 of 20 false alarms, order right in (9 + 3) / 14, only the truth
     # in (9 + 3) / 20
     assert md[2] == "| outer_waviness | 0.70 / 0.05 (o 0.86) [0.60] |"
+
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+# detection.toml's 57 points take 15-45 s to validate: the sweep itself reads them first
+@pytest.mark.parametrize("name", sorted(p.name for p in (ROOT / "scenarios" / "sweeps")
+                                        .glob("*.toml") if p.name != "detection.toml"))
+def test_the_committed_sweep_files_expand_into_valid_points(name):
+    """The sweep files under scenarios/sweeps expand into points whose scenarios validate
+    (the held-out sweep's other gearbox and bearing included), before anything is
+    simulated."""
+    from epicycle.study.sweep import load_sweep
+    spec, points = load_sweep(ROOT / "scenarios" / "sweeps" / name)
+    assert points
+    for _, sc in points:
+        assert sc.geometry.n_balls > 0 and sc.planets > 0

@@ -67,6 +67,15 @@ def test_invert_recovers_a_power_law_and_says_where_the_curve_ends():
     assert sev.invert(mid ** 2, sizes, powers) == pytest.approx(1.25e-6, rel=1e-3)
     assert sev._rising([1.0, 2.0, 3.0, 2.5, 4.0]) == 2
     assert sev._rising([1.0, 1.0]) == 0
+    # a noise-corrected power can be negative at the smallest sizes (measured: the
+    # severity experiment stopped on it in curve_error's read-back): the log-log part
+    # starts at the first positive point, linear in the root of the power below it
+    low = [-2e-3, -1e-3] + powers[2:]
+    assert sev.invert(powers[3], sizes, low) == pytest.approx(sizes[3], rel=1e-3)
+    assert 2.5e-6 < sev.invert(0.25 * powers[2], sizes, low) < 5e-6
+    assert 0.0 <= sev.invert(-1.5e-3, sizes, low) <= 2.5e-6   # no power: not told apart
+    assert sev.curve_error(sizes, low) is not None
+    assert sev.curve_error([0.0, 1e-6, 2e-6, 3e-6], [-1.0, -0.5, -0.2, 1.0]) is not None
 
 
 @pytest.fixture(scope="module")
@@ -215,6 +224,46 @@ def test_the_matched_power_test_is_standard_normal_without_the_fault(rng):
         other = [matched_power_test(power(healthy + change), power(healthy), wrong, healthy,
                                     one_sided=one_sided)[0] for _ in range(100)]
         assert abs(np.mean(other)) < 0.3
+
+
+def test_the_level_ratio_tells_a_reference_at_another_load(rng):
+    """:func:`epicycle.dsp.linepower.level_ratio` on complex Gaussian spectra with
+    healthy lines: the record's and its reference's lines of one machine read 1 with the
+    log's spread as stated or less (|log| / sd above 3 in under 1 % of 200 draws); the same lines
+    1.3 times stronger read 1.3; the diagnosis' check (`reference_check`) refuses the
+    second and not the first.  Bad shapes and counts are refused naming the rule."""
+    from epicycle.diagnose import reference_check
+    from epicycle.dsp.linepower import level_ratio, pair_noise
+    n = 4000
+    healthy = np.zeros(n)
+    healthy[200::350] = np.linspace(400.0, 40.0, healthy[200::350].size)
+
+    def power(lines):
+        z = (rng.normal(size=n) + 1j * rng.normal(size=n)) / math.sqrt(2.0)
+        return np.abs(np.sqrt(lines) + z) ** 2
+
+    zs = []
+    for _ in range(200):
+        p, r = power(healthy), power(healthy)
+        ratio, sd = level_ratio(p, r, healthy, pair_noise(p, r))
+        zs.append(math.log(ratio) / sd)
+    # independent bins here, where the stated sd counts a Hann window's neighbours
+    # (NOISE_CORRELATION): the spread 1 / sqrt(1.5) = 0.82 expected
+    assert np.mean(np.abs(zs) > 3.0) < 0.01 and 0.65 < np.std(zs) < 1.0
+    assert abs(np.mean(zs)) < 0.2
+    p, r = power(1.3 * healthy), power(healthy)
+    noise = pair_noise(p, r)
+    ratio, sd = level_ratio(p, r, healthy, noise)
+    assert ratio == pytest.approx(1.3, rel=0.05) and sd < 0.1
+    check = reference_check(p, r, healthy, noise)
+    assert not check["used"] and "load" in check["reason"]
+    p = power(healthy)
+    assert reference_check(p, r, healthy, pair_noise(p, r))["used"]
+    assert reference_check(p, r)["used"]             # the reference's own strongest lines
+    with pytest.raises(ValueError, match="one length"):
+        level_ratio(p[:-1], r, healthy, noise)
+    with pytest.raises(ValueError, match="count"):
+        level_ratio(p, r, healthy, noise, count=0)
 
 
 def test_the_one_sided_statistic_gains_where_the_reference_is_noise_and_stays_unbiased(rng):
