@@ -189,18 +189,6 @@ def quiet_floor(reference, healthy, record=None, *, levels=None):
 
 HEALTHY_LINES = 5
 """How many of the healthy spectrum's strongest lines :func:`level_ratio` compares."""
-LEVEL_MISMATCH = 1.15
-"""The power ratio (either way) between a record's and its reference's strongest healthy
-lines beyond which the reference is not the record's machine at the record's operating
-point (:func:`level_ratio`).  Measured (noise-free records at 50 rad/s, 80 N m, the 5
-strongest lines, 5 noise realisations each): the healthy twin 0.96-1.03 at 0 dB
-(0.86-1.16 at -10 dB), every tooth crack (0.3 and 0.15) and bearing fault 0.94-1.08 at
-0 dB, the same machine at 72 N m 1.19-1.27 (10 % less load: the lines' power goes with
-the square of the mesh force), a bearing clearance of 7 um against 5 um 0.96-1.06."""
-MISMATCH_SD = 3.0
-"""... and beyond this many standard deviations of the ratio's log (the noise's)."""
-
-
 def level_ratio(power, reference, healthy, noise, *, count: int = HEALTHY_LINES):
     """``(ratio, sd)``: how much stronger a record's power spectrum is than its
     reference's at the ``count`` strongest lines of a healthy spectrum (``healthy``,
@@ -210,8 +198,11 @@ def level_ratio(power, reference, healthy, noise, *, count: int = HEALTHY_LINES)
     of that log: from the noise (``noise``, per bin: a line's relative variance ``2
     NOISE_CORRELATION s^2 / P`` in each spectrum), or the standard error of the lines'
     log ratios where that is larger.  A ratio away from 1 beyond the
-    noise says the reference is not the record's machine at its load: what a test of
-    the record less its reference reads there is that difference, not a fault."""
+    noise says the record and the reference differ at the machine's strongest lines: a
+    reference at another load (the 50 rad/s twin against the same machine at 72 N m:
+    1.17-1.39 at 0 and +10 dB), or the fault itself where those lines are its own (a 10 um
+    inner spall on the carrier IAS of another gearbox: 0.73), which is why the diagnosis
+    does not refuse a reference by it (docs/results.md, "what present means", item 17)."""
     p = np.asarray(power, dtype=float)
     r = np.asarray(reference, dtype=float)
     h = np.asarray(healthy, dtype=float)

@@ -184,9 +184,6 @@ def cmd_diagnose(args) -> int:
     what = f"{out['rpm']:g} rpm" if "rpm" in out else f"carrier {out['carrier_rpm']:g} rpm"
     print(f"{out['file']} [{out['channel']}], fs = {out['fs']:g} Hz, {what}, {out['machine']} "
           f"({out['frame']}), MED {'on' if out['med'] else 'off'}, band isolation: {out['band']}")
-    check = out.get("reference_check")
-    if check and not check["used"]:
-        print(f"reference {out['reference']} not used: {check['reason']}")
     print(f"{'family':20s} {'score (dB)':>10s} {'line (Hz)':>10s} {'expected':>9s}  present")
     for r in out["ranking"]:
         print(f"{r['family']:20s} {r['score']:10.1f} {r['frequency_hz']:10.2f} "

@@ -352,7 +352,6 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
     if calibration_channel is not None and not (severity or matched):
         raise ValueError(f"--calibration-channel {calibration_channel!r} is used only with "
                          "--severity or --matched")
-    line_db_given = line_db is not None
     if line_db is None:
         line_db = REFERENCE_LINE_DB if reference is not None else LINE_DB
     meas = read_signal(path, channel=channel)
@@ -402,19 +401,6 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
         steps["med"] = bool(med)
     check_resolution(meas.signal.size, fs, spacing, spacing_name, flag=str(path))
     ref = ref_spec = None
-    ref_check = given_reference = None
-    if reference is not None:
-        # a reference at another load makes every line over it a fault (item 17): read
-        # without it where the strongest lines say so
-        from epicycle.dsp.envelope import amplitude_spectrum
-        raw = (amplitude_spectrum(meas.signal, fs=fs)[1],
-               amplitude_spectrum(rmeas.signal, fs=fs)[1])
-        ref_check = reference_check(raw[0] ** 2, raw[1] ** 2)
-        if not ref_check["used"]:
-            given_reference, reference, rmeas = reference, None, None
-            if line_db == REFERENCE_LINE_DB and not line_db_given:
-                line_db = LINE_DB
-            matched = False
     if reference is not None:
         ref = rmeas.signal
         rres = benchmark(ref, fs=fs, lp=True, reference=ref, **steps)
@@ -422,10 +408,12 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
     res = benchmark(meas.signal, fs=fs, lp=True, reference=ref, **steps)
     kw = dict(tolerance=tolerance, threshold_db=threshold_db, line_db=line_db,
               reference=ref_spec)
-    matched_out = None
-    if rmeas is None:
-        raw = None       # the record's and the reference's own lines (assess_families)
+    raw = matched_out = None
     if families:
+        if rmeas is not None:   # the record's and the reference's own lines (assess_families)
+            from epicycle.dsp.envelope import amplitude_spectrum
+            raw = (amplitude_spectrum(meas.signal, fs=fs)[1],
+                   amplitude_spectrum(rmeas.signal, fs=fs)[1])
         ranking = assess_families(res.frequencies, res.squared_spectrum, families, raw=raw,
                                   **kw)
         if matched and raw is not None and all(_weak(a, families) for a in ranking
@@ -445,9 +433,7 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
     out = {
         "file": str(path), "channel": meas.channel, "fs": fs, **speed, "machine": machine,
         "frame": frame if planetary else "fixed-axis", "band": band, "med": steps["med"],
-        "reference": None if (reference or given_reference) is None
-        else str(reference or given_reference),
-        **({"reference_check": ref_check} if ref_check is not None else {}),
+        "reference": None if reference is None else str(reference),
         "detection_threshold_db": threshold_db, "line_threshold_db": line_db,
         "tolerance": tolerance, "characteristic_hz": characteristic,
         "ranking": _ranking(ranking, specs, families, line,
@@ -502,40 +488,6 @@ def _weak(a, families) -> bool:
     fam = families.get(a.fault)
     return (a.spectrum == "raw" and fam is not None and not fam.impacts
             and (fam.searched or a.by_comb))
-
-
-def reference_check(p_rec, p_ref, healthy=None, noise=None) -> dict:
-    """Whether a reference is the record's machine at the record's load, by their
-    strongest lines (:func:`epicycle.dsp.linepower.level_ratio`; ``healthy`` defaults to
-    the reference's own spectrum, whose strongest lines are the healthy machine's):
-    ``{"ratio", "sd", "used", "reason"}``, ``used`` False where the record's power there
-    is more than :data:`~epicycle.dsp.linepower.LEVEL_MISMATCH` times the reference's,
-    or less than its inverse, and beyond :data:`~epicycle.dsp.linepower.MISMATCH_SD`
-    times the noise's spread.  Measured before it was taken (docs/results.md, "what
-    present means", item 17): a healthy record against the same machine at 10 % less
-    load read as a tooth crack in 28 of 30 trials on the carrier IAS (the matched test,
-    z to 5.2) and 2-10 of 10 on the sensors (the harmonic sums), the ratio 1.19-1.38."""
-    import math
-
-    from epicycle.dsp.linepower import (
-        LEVEL_MISMATCH,
-        MISMATCH_SD,
-        level_ratio,
-        pair_noise,
-    )
-    if noise is None:
-        noise = pair_noise(p_rec, p_ref)
-    ratio, sd = level_ratio(p_rec, p_ref, p_ref if healthy is None else healthy, noise)
-    lg = abs(math.log(ratio))
-    out = {"ratio": round(ratio, 4), "sd": round(sd, 4), "used": True}
-    if lg > math.log(LEVEL_MISMATCH) and lg > MISMATCH_SD * sd:
-        out["used"] = False
-        out["reason"] = (
-            f"the record's strongest lines are {ratio:.3g} times the reference's in power "
-            f"(+/- {sd:.2g} in the log; {LEVEL_MISMATCH:g} allowed either way): the "
-            "reference is not this machine at the record's load, and what the record shows "
-            "over it would be that difference, not a fault; diagnosed without it")
-    return out
 
 
 def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, frame, progress):

@@ -31,9 +31,11 @@ A sweep file with a ``[detection]`` section (:func:`parse`)::
 ``detection.csv`` has one row per condition (the point's axis values, its kind,
 channel, SNR): trials, detections, ``pd`` with its Wilson 95 % interval
 (``scipy.stats.binomtest(...).proportion_ci(method="wilson")``), the twin's trials,
-false alarms, ``pfa`` with its interval, ``only_truth``, and for a searched kind the
-share of detections with the right order; ``detection-trials.json`` every trial's
-present kinds and orders.  ``detection.png``: detection against SNR per kind (pooled over the
+false alarms, ``pfa`` with its interval, ``only_truth``, for a searched kind the
+share of detections with the right order, and ``location_right``, the share of
+detections naming the fault's location too (a tooth crack's gear; from the registry,
+:func:`truth_location`); ``detection-trials.json`` every trial's present kinds, orders
+and locations.  ``detection.png``: detection against SNR per kind (pooled over the
 operating points), one panel per channel, with the intervals.  ``python -m
 epicycle.study.detection DETECTION.csv`` draws it again from a table, ``--markdown``
 prints the pooled table (:func:`summary`).
@@ -144,8 +146,25 @@ def trials(record: str, twin_record: str, channel: str, gearbox_toml: str, snrs,
                               for k in e.get("kinds", [e["kind"]])})
             orders = {e["kind"]: e["order"] for e in r["ranking"]
                       if e["present"] and "order" in e}
-            out.append({"snr": snr, "seed": seed, "present": present, "orders": orders})
+            # where: each present entry's location and the others its lines name
+            faults = sorted({x for e in r["ranking"] if e["present"]
+                             for x in [e["fault"], *e.get("alternatives", [])]})
+            out.append({"snr": snr, "seed": seed, "present": present, "orders": orders,
+                        "faults": faults})
     return out
+
+
+def truth_location(sc, fault: dict) -> str | None:
+    """Where a point's fault table puts the fault, as a diagnosis names it (``fault``:
+    ``inner``, ``sun_tooth``, ...): its kind's line signature's site or location (the
+    registry, one source); None where that cannot be derived."""
+    from epicycle.model import features
+    try:
+        kind = features.get(fault["kind"])
+        sig = kind.line_signature(fault, sc.geometry.n_balls)
+    except (AttributeError, KeyError, TypeError, ValueError):
+        return None
+    return getattr(sig, "site", None) if sig.location == "gear" else sig.location
 
 
 def table(points: list, results: dict, spec: dict) -> list:
@@ -154,6 +173,7 @@ def table(points: list, results: dict, spec: dict) -> list:
     for d, sc in points:
         kinds = sorted({f["kind"] for f in sc.data.get("faults", [])})
         orders = {f["kind"]: f.get("order") for f in sc.data.get("faults", [])}
+        where = {f["kind"]: truth_location(sc, f) for f in sc.data.get("faults", [])}
         for ch in spec["channels"]:
             fault = results.get((d["id"], ch))
             healthy = results.get((d["twin"], ch))
@@ -178,7 +198,13 @@ def table(points: list, results: dict, spec: dict) -> list:
                            "any_false_alarm": round(sum(bool(t["present"]) for t in ht)
                                                     / len(ht), 4) if ht else "",
                            "only_truth": round(len(exact) / len(ft), 4) if ft else "",
-                           "order_right": ""}
+                           "order_right": "", "location_right": ""}
+                    located = [t for t in det if "faults" in t]
+                    if where.get(kind) and located:
+                        # the share of detections that name the fault's location too
+                        # (a tooth crack's gear; an entry's alternatives count)
+                        row["location_right"] = round(sum(where[kind] in t["faults"]
+                                                          for t in located) / len(located), 4)
                     if orders.get(kind) is not None and det:
                         row["order_right"] = round(sum(t["orders"].get(kind) == orders[kind]
                                                        for t in det) / len(det), 4)
@@ -188,7 +214,7 @@ def table(points: list, results: dict, spec: dict) -> list:
 
 COLUMNS = ("kind", "channel", "snr_db", "trials", "detected", "pd", "pd_lo", "pd_hi",
            "twin_trials", "false_alarms", "pfa", "pfa_lo", "pfa_hi", "any_false_alarm",
-           "only_truth", "order_right")
+           "only_truth", "order_right", "location_right")
 
 
 def write(rows: list, axes: list, path: Path) -> Path:

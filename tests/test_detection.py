@@ -137,3 +137,31 @@ def test_the_committed_sweep_files_expand_into_valid_points(name):
     assert points
     for _, sc in points:
         assert sc.geometry.n_balls > 0 and sc.planets > 0
+
+
+def test_the_table_counts_the_location_of_a_detection():
+    """Built-in answer: a sun tooth crack detected in 8 of 10 trials, 6 of them naming the
+    sun's tooth (one through an entry's alternatives), 2 the ring's; trials without
+    locations (a sweep run before they were recorded) leave the column empty."""
+    from epicycle.simulation import scenario as scn
+    sc = scn.load(ROOT / "scenarios" / "sun_tooth_crack.toml")
+    truth = sc.data["faults"][0]
+    assert det.truth_location(sc, truth) == "sun_tooth"
+
+    class Pt:
+        data, geometry = sc.data, sc.geometry
+    pts = [({"id": "p0", "twin": "h0", "values": {}}, Pt())]
+    f = ([{"snr": 0.0, "present": ["tooth_crack"], "orders": {}, "faults": ["sun_tooth"]}] * 5
+         + [{"snr": 0.0, "present": ["tooth_crack"], "orders": {},
+             "faults": ["planet_tooth", "sun_tooth"]}]
+         + [{"snr": 0.0, "present": ["tooth_crack"], "orders": {}, "faults": ["ring_tooth"]}] * 2
+         + [{"snr": 0.0, "present": [], "orders": {}, "faults": []}] * 2)
+    h = [{"snr": 0.0, "present": [], "orders": {}, "faults": []}] * 10
+    spec = {"channels": ["carrier_speed"], "snr_db": [0.0]}
+    (r,) = [x for x in det.table(pts, {("p0", "carrier_speed"): f, ("h0", "carrier_speed"): h},
+                                 spec) if x["kind"] == "tooth_crack"]
+    assert r["detected"] == 8 and r["location_right"] == 0.75
+    old = [{k: v for k, v in t.items() if k != "faults"} for t in f]
+    (r,) = [x for x in det.table(pts, {("p0", "carrier_speed"): old, ("h0", "carrier_speed"): h},
+                                 spec) if x["kind"] == "tooth_crack"]
+    assert r["location_right"] == ""

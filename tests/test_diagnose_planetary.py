@@ -115,30 +115,3 @@ def test_command_line_with_teeth_and_figures(loop, tmp_path):
                           "--channel", "carrier_speed", "--teeth", "21", "33", "80", "--planets",
                           "3", "--bearing", "6204"], capture_output=True, text=True, cwd=ROOT)
     assert bad.returncode == 2 and "ZR" in bad.stderr and "Traceback" not in bad.stderr
-
-
-@pytest.mark.slow
-def test_a_reference_at_another_load_is_not_used(loop, tmp_path):
-    """A reference whose strongest lines are not the record's (here the healthy record's
-    own samples at 0.85 of their amplitude, as a lighter load weakens every mesh line)
-    would make what the record shows over it a fault (docs/results.md, item 17): the
-    diagnosis says so (``reference_check``), reads without it (the 20 dB line rule, no
-    model-matched test) and still runs; the same record's twin of another noise seed is
-    used."""
-    import numpy as np
-
-    from epicycle.dsp.bands import LINE_DB
-    from epicycle.simulation.output import read_signal
-    out, gearbox = loop
-    _, h = read_signal(out / "healthy.h5", "carrier_speed")
-    np.save(tmp_path / "light.npy", 0.85 * h)
-    np.save(tmp_path / "same.npy", h)
-    kw = dict(channel="carrier_speed", gearbox=gearbox, frame="carrier", matched=True,
-              progress=False)
-    res = diagnose(out / "healthy-b.h5", reference=tmp_path / "light.npy", **kw)
-    check = res["reference_check"]
-    assert not check["used"] and check["ratio"] == pytest.approx(1 / 0.85 ** 2, rel=0.05)
-    assert "load" in check["reason"] and res["line_threshold_db"] == LINE_DB
-    assert "matched" not in res and res["reference"].endswith("light.npy")
-    res = diagnose(out / "healthy-b.h5", reference=tmp_path / "same.npy", **kw)
-    assert res["reference_check"]["used"] and res["present"] == []

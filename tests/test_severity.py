@@ -230,9 +230,8 @@ def test_the_level_ratio_tells_a_reference_at_another_load(rng):
     """:func:`epicycle.dsp.linepower.level_ratio` on complex Gaussian spectra with
     healthy lines: the record's and its reference's lines of one machine read 1 with the
     log's spread as stated or less (|log| / sd above 3 in under 1 % of 200 draws); the same lines
-    1.3 times stronger read 1.3; the diagnosis' check (`reference_check`) refuses the
-    second and not the first.  Bad shapes and counts are refused naming the rule."""
-    from epicycle.diagnose import reference_check
+    1.3 times stronger read 1.3 beyond its spread.  Bad shapes and counts are refused
+    naming the rule."""
     from epicycle.dsp.linepower import level_ratio, pair_noise
     n = 4000
     healthy = np.zeros(n)
@@ -254,12 +253,8 @@ def test_the_level_ratio_tells_a_reference_at_another_load(rng):
     p, r = power(1.3 * healthy), power(healthy)
     noise = pair_noise(p, r)
     ratio, sd = level_ratio(p, r, healthy, noise)
-    assert ratio == pytest.approx(1.3, rel=0.05) and sd < 0.1
-    check = reference_check(p, r, healthy, noise)
-    assert not check["used"] and "load" in check["reason"]
+    assert ratio == pytest.approx(1.3, rel=0.05) and math.log(ratio) > 3 * sd
     p = power(healthy)
-    assert reference_check(p, r, healthy, pair_noise(p, r))["used"]
-    assert reference_check(p, r)["used"]             # the reference's own strongest lines
     with pytest.raises(ValueError, match="one length"):
         level_ratio(p[:-1], r, healthy, noise)
     with pytest.raises(ValueError, match="count"):
