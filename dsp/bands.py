@@ -598,10 +598,12 @@ def stands_alone(lines, df: float, anchors=None) -> bool:
     harm = [b for b in lines if b.mod == 0]
     if _distinct_lines(harm, df) >= 2:
         return True
-    ks = {b.k for b in harm} if anchors is None else {b.k for b in harm} | set(anchors)
-    first = ks if anchors is not None else ks & {1}
+    standing = {b.k for b in harm}
+    # the harmonics a sideband pair may sit round: the first among the lines, or any of
+    # the anchors and the lines' own
+    ks = standing & {1} if anchors is None else standing | set(anchors)
     return any({b.l for b in lines if b.mod == 1 and b.k == k and abs(b.l) == 1} == {-1, 1}
-               for k in first)
+               for k in ks)
 
 
 def _distinct_lines(bands, df) -> int:

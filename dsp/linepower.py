@@ -189,6 +189,8 @@ def quiet_floor(reference, healthy, record=None, *, levels=None):
 
 HEALTHY_LINES = 5
 """How many of the healthy spectrum's strongest lines :func:`level_ratio` compares."""
+
+
 def level_ratio(power, reference, healthy, noise, *, count: int = HEALTHY_LINES):
     """``(ratio, sd)``: how much stronger a record's power spectrum is than its
     reference's at the ``count`` strongest lines of a healthy spectrum (``healthy``,

@@ -707,6 +707,12 @@ def _family_spec(name, sig, fr, n_planets, n_balls, fixed, K, frame):
                      needs_reference=sig.all_balls)
 
 
+def fault_location(sig) -> str:
+    """Where a line signature's fault is, as a diagnosis names it (a family's ``fault``:
+    ``inner``, ``outer``, ``ball``, or a gear fault's site, ``sun_tooth``, ...)."""
+    return sig.site if sig.location == "gear" else sig.location
+
+
 def _impulsive(sig) -> bool:
     """A signature whose fault makes impacts (a spall): its lines are the envelope's."""
     return getattr(sig, "pattern", None) == "spall"
@@ -779,11 +785,11 @@ def _diagnosis_families(fr, n_planets, n_balls, frame, harmonics, sensor_width,
             continue
         for values, order in _candidates(kind, orders):
             sig = _signature(kind, values, n_balls, model_harmonics)
+            fault = fault_location(sig)
             if sig.location == "gear":
-                fault = sig.site
                 name = getattr(sig, "family", None) or f"{sig.gear}_{kname}"
             else:
-                fault, name = sig.location, kname
+                name = kname
             if order is not None:
                 name = f"{name}_{order}"
             spec = _family_spec(name, sig, fr, n_planets, n_balls, fixed, K, frame)

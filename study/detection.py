@@ -157,14 +157,16 @@ def trials(record: str, twin_record: str, channel: str, gearbox_toml: str, snrs,
 def truth_location(sc, fault: dict) -> str | None:
     """Where a point's fault table puts the fault, as a diagnosis names it (``fault``:
     ``inner``, ``sun_tooth``, ...): its kind's line signature's site or location (the
-    registry, one source); None where that cannot be derived."""
+    registry and :func:`epicycle.lines.fault_location`, the rule the diagnosis names its
+    families by); None for a point without a bearing geometry or a kind without a line
+    signature."""
+    from epicycle.lines import fault_location
     from epicycle.model import features
-    try:
-        kind = features.get(fault["kind"])
-        sig = kind.line_signature(fault, sc.geometry.n_balls)
-    except (AttributeError, KeyError, TypeError, ValueError):
+    kind = features.get(fault["kind"])
+    geometry = getattr(sc, "geometry", None)
+    if geometry is None or not hasattr(kind, "line_signature"):
         return None
-    return getattr(sig, "site", None) if sig.location == "gear" else sig.location
+    return fault_location(kind.line_signature(fault, geometry.n_balls))
 
 
 def table(points: list, results: dict, spec: dict) -> list:

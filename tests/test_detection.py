@@ -6,9 +6,9 @@ from __future__ import annotations
 
 import csv
 import math
-from pathlib import Path
 
 import pytest
+from conftest import ROOT
 
 from epicycle.cli import main
 from epicycle.study import detection as det
@@ -120,9 +120,6 @@ def test_the_pooled_table_sums_trials_over_the_operating_points():
     # 14 of 20 detected, 1 of 20 false alarms, order right in (9 + 3) / 14, only the truth
     # in (9 + 3) / 20
     assert md[2] == "| outer_waviness | 0.70 / 0.05 (o 0.86) [0.60] |"
-
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 # detection.toml's 57 points take 15-45 s to validate: the sweep itself reads them first
