@@ -260,6 +260,85 @@ def predicted_lines(change, healthy, noise, bins_at, *, sd: float = None):
     return out
 
 
+def _difference(p, r, h, s, one_sided: bool = True, levels=None):
+    """``(d, v)``: the record's power less the reference's per bin and its variance
+    without a fault, as :func:`matched_power_test` reads them (``s`` the noise power,
+    ``h`` the model's healthy power)."""
+    v = 2.0 * s ** 2 + 4.0 * h * s
+    d = p - r
+    if one_sided:
+        quiet, fl, weight = quiet_floor(r, h, p, levels=levels)
+        # a line the reference has and the model not: its power (the reference's
+        # excess) in the difference's variance, as the model's healthy lines are
+        # (where it stands FLOOR_OUTLIER over the noise: a weight chosen by the
+        # reference's own noise would bias the difference)
+        line = (r >= FLOOR_OUTLIER * s) & (h < QUIET_HEALTHY * s)
+        v = np.where(line, np.maximum(v, 2.0 * s ** 2 + 4.0 * (r - s) * s), v)
+        v = np.where(quiet, weight ** 2, v)
+        d = np.where(quiet, p - fl, d)
+    return d, v
+
+
+CHANGE_BINS = 20
+"""How many of the record's strongest changes over its reference a winning template must
+account for (:func:`strongest_changes`, :func:`explained_changes`)."""
+CHANGE_FALSE = 0.01
+"""Expected number of bins of a record that noise alone puts over the threshold of
+:func:`strongest_changes` by its tail bound; measured on noise alone, 2-4 % of records
+have one such bin (300 realisations at 20001 and 80001 bins: the floor's spread is
+estimated, which makes the tail heavier than the bound) and none has :data:`CHANGE_MIN`."""
+CHANGE_MIN = 3
+"""Fewer significant changes than this and a template's share of them is not read (a
+weak fault's changes are all below the threshold: the matched statistic alone decides)."""
+EXPLAINED = 0.5
+"""The share of the record's strongest changes a template must put power at (within a
+bin, :func:`predicted_lines`) for its test to be claimed (:func:`explained_changes`)."""
+
+
+def strongest_changes(power, reference, healthy, *, noise=None, levels=None,
+                      count: int = CHANGE_BINS, p: float = CHANGE_FALSE) -> np.ndarray:
+    """The bins (at most ``count``, strongest first) where the record's power stands over
+    its reference's by more than noise explains: the difference of
+    :func:`matched_power_test` over its standard deviation, ``e = d / sqrt(v)``, above
+    ``t = ln(M / p) - 1`` for ``M`` bins.  A quiet bin's ``e`` is an exponential less
+    its mean, ``P(e > t) = exp(-(t + 1))``, the heaviest of the bins' tails (where both
+    spectra hold noise, ``d`` is a difference of two exponentials, Laplace,
+    ``P = exp(-sqrt(2) t) / 2``), so noise alone puts about ``p`` bins over ``t`` on
+    average (a few times more where the floor's spread is estimated low:
+    :data:`CHANGE_FALSE`)."""
+    pw = np.asarray(power, dtype=float)
+    r = np.asarray(reference, dtype=float)
+    h = np.maximum(np.asarray(healthy, dtype=float), 0.0)
+    s = pair_noise(pw, r) if noise is None else np.asarray(noise, dtype=float)
+    d, v = _difference(pw, r, h, s, True, levels)
+    e = np.zeros_like(d)
+    ok = v > 0
+    e[ok] = d[ok] / np.sqrt(v[ok])
+    e[:2] = 0.0                      # 0 Hz and its neighbour: the mean's, not a line
+    t = math.log(e.size / float(p)) - 1.0
+    over = np.flatnonzero(e > t)
+    return over[np.argsort(e[over])[::-1][:int(count)]]
+
+
+def explained_changes(power, reference, change, healthy, *, noise=None, levels=None):
+    """``(share, n)``: of the record's ``n`` strongest changes over its reference
+    (:func:`strongest_changes`), the share where the template ``change`` puts power
+    (:func:`predicted_lines`); ``share`` is None below :data:`CHANGE_MIN` changes.  A
+    template a test finds (its power where the record gains power) but that puts none
+    where the record gains the most is the wrong fault's: measured on the detection
+    sweep's outer waviness at 50 rad/s on the housing sensors, whose order the lines miss
+    (the inner spall's template z = 20-30, 0 of the 20 strongest changes), against the
+    held-out outer and ball spalls there (z = 91-259, 0.9-1.0 of them)."""
+    pw = np.asarray(power, dtype=float)
+    r = np.asarray(reference, dtype=float)
+    if noise is None or levels is None:
+        noise, levels = pair_noise(pw, r, parts=True)
+    bins = strongest_changes(pw, r, healthy, noise=noise, levels=levels)
+    if bins.size < CHANGE_MIN:
+        return None, int(bins.size)
+    return float(np.mean(predicted_lines(change, healthy, noise, bins))), int(bins.size)
+
+
 def matched_power_test(power, reference, change, healthy, *, bins: int = TEMPLATE_BINS,
                        noise=None, one_sided: bool = True, levels=None):
     """``(z, bins)``: a model-matched test of a power spectrum against a reference's.
@@ -300,18 +379,7 @@ def matched_power_test(power, reference, change, healthy, *, bins: int = TEMPLAT
         raise ValueError(f"power spectra of different lengths: {p.shape}, {r.shape}, "
                          f"{c.shape}, {h.shape}")
     s = pair_noise(p, r) if noise is None else np.asarray(noise, dtype=float)
-    v = 2.0 * s ** 2 + 4.0 * h * s
-    d = p - r
-    if one_sided:
-        quiet, fl, weight = quiet_floor(r, h, p, levels=levels)
-        # a line the reference has and the model not: its power (the reference's
-        # excess) in the difference's variance, as the model's healthy lines are
-        # (where it stands FLOOR_OUTLIER over the noise: a weight chosen by the
-        # reference's own noise would bias the difference)
-        line = (r >= FLOOR_OUTLIER * s) & (h < QUIET_HEALTHY * s)
-        v = np.where(line, np.maximum(v, 2.0 * s ** 2 + 4.0 * (r - s) * s), v)
-        v = np.where(quiet, weight ** 2, v)
-        d = np.where(quiet, p - fl, d)
+    d, v = _difference(p, r, h, s, one_sided, levels)
     ok = v > 0
     score = np.zeros_like(c)
     score[ok] = c[ok] ** 2 / v[ok]

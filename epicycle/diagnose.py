@@ -492,25 +492,34 @@ def _weak(a, families) -> bool:
 
 def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, frame, progress):
     """The model-matched test (``--matched``), where no family is present by its lines
-    but weak evidence (:func:`_weak`; where the best test passes, such an entry gives way
-    to it when every one of its confirming lines is where the template puts power,
-    :func:`epicycle.dsp.linepower.predicted_lines`, and otherwise the test's verdict is
-    not claimed beside it):
+    but weak evidence (:func:`_weak`):
     for each family whose power spreads thinly over many harmonics (``FaultSpec.comb``,
-    the tooth faults) and each of its kinds with a :class:`SeveritySpec
-    <epicycle.model.features.SeveritySpec>`, the simulator's prediction of what that
-    fault adds to the record's raw power spectrum (:func:`epicycle.severity.template`:
-    the gearbox at the record's carrier speed, rate and length, at the middle of the
-    kind's calibration grid, cached) against the record less its reference
-    (:func:`epicycle.dsp.linepower.matched_power_test`); the best test present when it
-    passes the normal quantile of :data:`MATCHED_P` over the number of tests.  Measured before
-    it was built (docs/results.md): a 0.3 planet crack on the carrier IAS at 0 dB, whose
-    lines no line-based test finds, stands 6.8 standard deviations over the healthy
-    record; a 0.15 crack 0.8-1.2, which no detector of its power can tell.  Returns what
-    was tested (for the output's ``matched``), or None where nothing could be."""
+    the tooth faults), each family with a kind that makes impacts (the spalls, whose
+    lines a housing sensor can lose in the mesh's: docs/results.md, "what present
+    means", item 18) and each searched order present as weak evidence, and each of their
+    kinds with a :class:`SeveritySpec <epicycle.model.features.SeveritySpec>`, the
+    simulator's prediction of what that fault adds to the record's raw power spectrum
+    (:func:`epicycle.severity.template`: the gearbox at the record's carrier speed, rate
+    and length, at the middle of the kind's calibration grid, cached) against the record
+    less its reference (:func:`epicycle.dsp.linepower.matched_power_test`).  Claimed:
+    the best test that passes the normal quantile of :data:`MATCHED_P` over the number
+    of tests and puts power at :data:`~epicycle.dsp.linepower.EXPLAINED` or more of the
+    record's strongest changes over its reference where there are
+    :data:`~epicycle.dsp.linepower.CHANGE_MIN` or more of them
+    (:func:`~epicycle.dsp.linepower.explained_changes`; a test refused so is reported).
+    A weak entry gives way to it where every one of its confirming lines is where the
+    template puts power (:func:`~epicycle.dsp.linepower.predicted_lines`) or where its
+    own template's test does not pass; otherwise the matched verdict is not claimed
+    beside it.  Measured before it was built (docs/results.md): a 0.3 planet crack on
+    the carrier IAS at 0 dB, whose lines no line-based test finds, stands 6.8 standard
+    deviations over the healthy record; a 0.15 crack 0.8-1.2, which no detector of its
+    power can tell.  Returns what was tested (for the output's ``matched``), or None
+    where nothing could be."""
     from scipy.stats import norm
 
     from epicycle.dsp.linepower import (
+        EXPLAINED,
+        explained_changes,
         matched_power_test,
         pair_noise,
         predicted_lines,
@@ -523,8 +532,12 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
     p_rec, p_ref = raw[0] ** 2, raw[1] ** 2
     noise, levels = pair_noise(p_rec, p_ref, parts=True)
     tests, left, templates = [], [], {}
+    orders = {x.fault for x in ranking if x.present and x.fault in families
+              and families[x.fault].searched}
     for fam in families.values():
-        if not fam.spec.comb or fam.impulsive:
+        if fam.searched and fam.name not in orders:
+            continue
+        if not (fam.spec.comb or fam.impacts or fam.searched):
             continue
         for kind in fam.kinds:
             try:
@@ -545,19 +558,49 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
     if not tests:
         return {"tests": [], "left_out": left, "reason": "no template could be run"}
     thr = float(norm.isf(MATCHED_P / len(tests)))
-    best = max(tests, key=lambda t: t["z"])
     out = {"channel": channel, "threshold": round(thr, 3), "tests": tests}
     if left:
         out["left_out"] = left
+    # the best test that passes and accounts for the record's strongest changes over its
+    # reference (explained_changes): a template a test finds but that puts no power where
+    # the record gains the most is another fault's
+    best, refused = None, []
+    for tt in sorted(tests, key=lambda t: t["z"], reverse=True):
+        if tt["z"] <= thr:
+            break
+        t = templates[(tt["family"], tt["kind"])]
+        share, n_changes = explained_changes(p_rec, p_ref, t[0], t[1], noise=noise,
+                                             levels=levels)
+        tt["explains"] = {"share": None if share is None else round(share, 3),
+                          "changes": n_changes}
+        if share is None or share >= EXPLAINED:
+            best = tt
+            break
+        refused.append(tt)
+    if refused:
+        out["refused"] = (", ".join(f"{tt['family']} ({tt['kind']}, z = {tt['z']:.1f}) "
+                                    f"puts power at {tt['explains']['share']:.0%}"
+                                    for tt in refused)
+                          + f" of the record's {refused[0]['explains']['changes']} strongest "
+                          f"changes over its reference, fewer than {EXPLAINED:.0%}")
+    if best is None:
+        return out
     weak = [x for x in ranking if x.present]
-    if best["z"] > thr and weak:
+    if weak:
         # weak evidence present by its lines (an order, a harmonic sum): where every one
         # of its confirming lines is where the template puts power, its lines are the
         # template fault's; otherwise the matched verdict is not claimed beside it
         t = templates[(best["family"], best["kind"])]
         df = fs / n
-        kept = [x for x in weak if not all(predicted_lines(
-            t[0], t[1], noise, [int(round(b.peak_hz / df)) for b in x.confirming]))]
+        own = {}   # each weak entry's own templates' best statistic
+        for tt in tests:
+            own[tt["family"]] = max(own.get(tt["family"], -np.inf), tt["z"])
+
+        def explained(x):
+            return all(predicted_lines(t[0], t[1], noise,
+                                       [int(round(b.peak_hz / df)) for b in x.confirming]))
+        kept = [x for x in weak if x.fault != best["family"]
+                and not (own.get(x.fault, np.inf) <= thr or explained(x))]
         if kept:
             out["not_claimed"] = (f"beside {', '.join(x.fault for x in kept)}, present by "
                                   "lines the template does not predict")
@@ -566,10 +609,13 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
             if x.fault == best["family"]:
                 continue
             x.present = False
-            x.reason = (f"{x.reason}; its lines are where the simulator's {best['kind']} "
-                        f"({best['family']}) puts power, which the model-matched test finds "
-                        f"(z = {best['z']:.1f})")
-    if best["z"] > thr:
+            why = (f"its own template's test reads z = {own[x.fault]:.1f}, not above "
+                   f"{thr:.2f}" if own.get(x.fault, np.inf) <= thr else
+                   "its lines are where the simulator's "
+                   f"{best['kind']} ({best['family']}) puts power")
+            x.reason = (f"{x.reason}; {why}, and the model-matched test finds "
+                        f"{best['family']} ({best['kind']}, z = {best['z']:.1f})")
+    if best is not None:
         a = next(x for x in ranking if x.fault == best["family"])
         a.present = True
         a.spectrum = "matched"

@@ -331,6 +331,124 @@ def test_a_template_predicts_lines_where_it_adds_power_above_the_noise():
         matched_power_test(p, r, change, healthy, noise=noise, levels=levels)
 
 
+def test_the_strongest_changes_are_what_noise_cannot_make_and_a_template_explains_them(rng):
+    """:func:`~epicycle.dsp.linepower.strongest_changes`: noise alone puts a bin over its
+    threshold in a few records in 100 and CHANGE_MIN bins in none; gains far above it
+    are found, strongest first; a template that puts
+    power at them explains them all, one that puts power elsewhere none of them, and
+    below CHANGE_MIN changes the share is not read."""
+    from epicycle.dsp.linepower import (
+        CHANGE_BINS,
+        CHANGE_MIN,
+        explained_changes,
+        strongest_changes,
+    )
+    n = 20001
+    healthy = np.zeros(n)
+    counts = [strongest_changes(rng.exponential(size=n), rng.exponential(size=n),
+                                healthy).size for _ in range(100)]
+    # measured 2-4 % of records with one (300 realisations at 20001 and 80001 bins: the
+    # floor's estimated spread makes the tail heavier than the bound), none with CHANGE_MIN
+    assert sum(c > 0 for c in counts) <= 8 and max(counts) < CHANGE_MIN
+    rec, ref = rng.exponential(size=n), rng.exponential(size=n)
+    gained = np.arange(1000, 1000 + 40 * 37, 37)             # 40 lines, 60 times the noise
+    rec[gained] += 60.0 + np.arange(40)
+    found = strongest_changes(rec, ref, healthy)
+    assert found.size == CHANGE_BINS and set(found) <= set(gained)
+    left = sorted(set(gained) - set(found))      # the strongest 20 of the 40 are taken
+    assert rec[found].mean() > rec[left].mean() + 10.0
+    right, wrong = np.zeros(n), np.zeros(n)
+    right[gained] = 60.0
+    wrong[gained + 5] = 60.0
+    assert explained_changes(rec, ref, right, healthy) == (1.0, CHANGE_BINS)
+    assert explained_changes(rec, ref, wrong, healthy) == (0.0, CHANGE_BINS)
+    rec2 = rng.exponential(size=n)
+    rec2[gained[:CHANGE_MIN - 1]] += 60.0
+    assert explained_changes(rec2, ref, right, healthy) == (None, CHANGE_MIN - 1)
+
+
+def test_the_matched_stage_claims_the_template_that_explains_the_record(monkeypatch, rng):
+    """The model-matched stage's choice, on synthetic spectra with the simulator's
+    templates replaced by known ones (:func:`epicycle.diagnose._matched`).  The record
+    gains 60 times the noise at 30 lines and 8 times at 200 others.  A template at the
+    200 weak gains only reads the higher statistic but puts no power at the 30 strongest
+    changes: refused, and the next, at the 30 lines (and 300 where nothing changed), is
+    claimed.  A weak entry present by a harmonic sum whose lines that template does not
+    predict gives way because its own template reads nothing (before, it kept the
+    matched verdict out); with the record's strongest gains moved off every template,
+    nothing is claimed."""
+    from epicycle import diagnose as dg
+    from epicycle.dsp.bands import BandMetric, FaultAssessment
+    from epicycle.lines import diagnosis_families
+    from epicycle.simulation import scenario as scn
+    sc = scn.load(ROOT / "scenarios" / "default.toml")
+    from epicycle.kinematics import (
+        CATALOGUE,
+        carrier_speed_for_outer_race,
+        planetary_frequencies,
+    )
+    d = sc.data
+    f_c = carrier_speed_for_outer_race(d["operating"]["outer_race_speed"],
+                                       d["gearbox"]["z_planet"], d["gearbox"]["z_ring"]) / (
+        2 * math.pi)
+    db, dp, nb = CATALOGUE[d["bearing"]["catalogue"]]
+    freqs = planetary_frequencies(f_c, d["gearbox"]["z_ring"], d["gearbox"]["z_planet"], db,
+                                  dp, nb, 0.0, z_sun=d["gearbox"]["z_sun"]).as_dict()
+    families = {f.name: f for f in diagnosis_families(freqs, 3, nb, frame="carrier")}
+    n_bins, fs = 40001, 10000.0
+    strong = np.arange(2000, 2000 + 30 * 101, 101)
+    weak_gain = np.arange(9000, 9000 + 200 * 53, 53)
+    empty = np.arange(25000, 25000 + 300 * 41, 41)
+    comb_lines = np.arange(5003, 5003 + 6 * 11, 11)
+
+    def spectra(gains):
+        rec, ref = rng.exponential(size=n_bins), rng.exponential(size=n_bins)
+        for bins, g in gains:
+            rec[bins] += g
+        return np.sqrt(rec), np.sqrt(ref)
+
+    changes = {"outer_spall": [(weak_gain, 8.0)], "ball_spall": [(strong, 60.0), (empty, 60.0)],
+               "ring_tooth_crack": [(np.arange(30000, 30100), 5.0)]}
+
+    def template(sc_, fam, kind, **kw):
+        if kind == "inner_waviness":
+            raise ValueError("no order")
+        c = np.zeros(n_bins)
+        for bins, g in changes.get(fam.name, []):
+            c[bins] = g
+        return c, np.zeros(n_bins), 1.0, "size"
+    monkeypatch.setattr(sev, "template", template)
+
+    def ranking(comb=False):
+        out = [FaultAssessment(name, 0.0, 1.0, False, False, "") for name in families]
+        if comb:
+            x = next(a for a in out if a.fault == "ring_tooth_crack")
+            x.present, x.spectrum, x.by_comb, x.reason = True, "raw", True, "a harmonic sum"
+            x.confirming = [BandMetric(x.fault, 1, 0, i * fs / 80000, i * fs / 80000, 1.0,
+                                       0.25, 12.0) for i in comb_lines]
+        return out
+
+    def run(gains, comb=False):
+        r = ranking(comb)
+        out = dg._matched(r, families, spectra(gains), sc, f_c, fs, 80000, "carrier_speed",
+                          None, "carrier", False)
+        return out, sorted(a.fault for a in r if a.present)
+    gains = [(strong, 60.0), (weak_gain, 8.0)]
+    out, present = run(gains)
+    z = {t["family"]: t for t in out["tests"]}
+    assert z["outer_spall"]["z"] > z["ball_spall"]["z"] > out["threshold"]
+    assert z["outer_spall"]["explains"]["share"] == 0.0
+    assert z["ball_spall"]["explains"]["share"] == 1.0
+    assert "outer_spall" in out["refused"] and present == ["ball_spall"]
+    # a weak harmonic-sum entry whose own template reads nothing gives way
+    out, present = run(gains, comb=True)
+    z = {t["family"]: t for t in out["tests"]}
+    assert z["ring_tooth_crack"]["z"] < out["threshold"] and present == ["ball_spall"]
+    # the strongest gains where no template puts power: nothing is claimed
+    out, present = run([(strong + 7, 60.0), (weak_gain, 8.0)])
+    assert present == [] and "outer_spall" in out["refused"]
+
+
 @pytest.mark.slow
 def test_a_planet_crack_no_line_test_finds_is_found_by_the_model_matched_test(
         records, cal_dir, monkeypatch):
@@ -356,7 +474,13 @@ def test_a_planet_crack_no_line_test_finds_is_found_by_the_model_matched_test(
     r = diagnose(out / "x.npy", matched=True, **kw)
     m = r["matched"]
     z = {t["family"]: t["z"] for t in m["tests"]}
-    assert set(z) == {"planet_eccentricity", "sun_tooth_crack", "ring_tooth_crack"}
+    # every tooth fault's and every spall's template (the inner race's waviness has no
+    # order to simulate at: left out, saying why)
+    assert set(z) == {"planet_eccentricity", "sun_tooth_crack", "ring_tooth_crack",
+                      "inner_spall", "outer_spall", "ball_spall"}
+    assert "inner_waviness" in {x["kind"] for x in m["left_out"]}
+    assert max(z[k] for k in ("inner_spall", "outer_spall", "ball_spall")) < \
+        z["planet_eccentricity"] / 2
     assert z["planet_eccentricity"] > m["threshold"] + 3
     # the wrong gears' templates read much less (the ring's shares the ring-planet mesh's
     # lines with the planet's: 3.2 here, over the threshold of MATCHED_P = 1e-2 but far
