@@ -263,8 +263,10 @@ def _register_diagnose(sub):
     p.add_argument("--matched", action="store_true",
                    help="planetary with --gearbox and --reference: where no family is present "
                    "by its lines (or only weak evidence: a waviness order or a harmonic sum "
-                   "in the raw spectrum), test the tooth faults against the gearbox's simulated "
-                   "prediction of their power (template runs built on demand and cached)")
+                   "in the raw spectrum), test the tooth faults, the spalls and the present "
+                   "orders against the gearbox's simulated prediction of their power, claiming "
+                   "the best only where it explains the record's strongest changes (template "
+                   "runs built on demand and cached)")
     p.add_argument("--calibration-channel", metavar="CHANNEL",
                    help="with --severity or --matched: the simulated signal the record "
                    "corresponds to "
