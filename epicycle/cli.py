@@ -195,6 +195,9 @@ def cmd_diagnose(args) -> int:
         tests = ", ".join(f"{t['family']} ({t['kind']}) z = {t['z']:.1f}" for t in m["tests"])
         print(f"model-matched tests (threshold {m.get('threshold', float('nan')):.2f}): "
               f"{tests or m.get('reason', 'none')}")
+        for key, label in (("refused", "refused"), ("not_claimed", "not claimed")):
+            if m.get(key):   # what passed but was not claimed, and why (results item 18)
+                print(f"model-matched, {label}: {m[key]}")
     print(f"present: {', '.join(out['present']) or 'none'}")
     for f in out.get("figures", []):
         print(f"figure: {f}")
