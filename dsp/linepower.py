@@ -327,7 +327,7 @@ def explained_changes(power, reference, change, healthy, *, noise=None, levels=N
     template a test finds (its power where the record gains power) but that puts none
     where the record gains the most is the wrong fault's: measured on the detection
     sweep's outer waviness at 50 rad/s on the housing sensors, whose order the lines miss
-    (the inner spall's template z = 20-30, 0 of the 20 strongest changes), against the
+    (the inner spall's template z = 20-32, 0 of the 20 strongest changes), against the
     held-out outer and ball spalls there (z = 91-259, 0.9-1.0 of them)."""
     pw = np.asarray(power, dtype=float)
     r = np.asarray(reference, dtype=float)

@@ -596,11 +596,14 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
         for tt in tests:
             own[tt["family"]] = max(own.get(tt["family"], -np.inf), tt["z"])
 
+        def own_fails(x):   # its own simulated fault is not seen (untested: not known)
+            return own.get(x.fault, np.inf) <= thr
+
         def explained(x):
             return all(predicted_lines(t[0], t[1], noise,
                                        [int(round(b.peak_hz / df)) for b in x.confirming]))
         kept = [x for x in weak if x.fault != best["family"]
-                and not (own.get(x.fault, np.inf) <= thr or explained(x))]
+                and not (own_fails(x) or explained(x))]
         if kept:
             out["not_claimed"] = (f"beside {', '.join(x.fault for x in kept)}, present by "
                                   "lines the template does not predict")
@@ -610,21 +613,20 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
                 continue
             x.present = False
             why = (f"its own template's test reads z = {own[x.fault]:.1f}, not above "
-                   f"{thr:.2f}" if own.get(x.fault, np.inf) <= thr else
+                   f"{thr:.2f}" if own_fails(x) else
                    "its lines are where the simulator's "
                    f"{best['kind']} ({best['family']}) puts power")
             x.reason = (f"{x.reason}; {why}, and the model-matched test finds "
                         f"{best['family']} ({best['kind']}, z = {best['z']:.1f})")
-    if best is not None:
-        a = next(x for x in ranking if x.fault == best["family"])
-        a.present = True
-        a.spectrum = "matched"
-        a.reason = (f"the simulator's {best['kind']} at {best['template']} adds power that the "
-                    f"record less its reference shows: z = {best['z']:.1f} over {best['bins']} "
-                    f"bins, above {thr:.2f} (noise exceeds the best of {len(tests)} with "
-                    f"probability {MATCHED_P:g})")
-        a.detail = {"kind": best["kind"], "z": best["z"], "threshold": round(thr, 3),
-                    "template": best["template"]}
+    a = next(x for x in ranking if x.fault == best["family"])
+    a.present = True
+    a.spectrum = "matched"
+    a.reason = (f"the simulator's {best['kind']} at {best['template']} adds power that the "
+                f"record less its reference shows: z = {best['z']:.1f} over {best['bins']} "
+                f"bins, above {thr:.2f} (noise exceeds the best of {len(tests)} with "
+                f"probability {MATCHED_P:g})")
+    a.detail = {"kind": best["kind"], "z": best["z"], "threshold": round(thr, 3),
+                "template": best["template"]}
     return out
 
 

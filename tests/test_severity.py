@@ -382,19 +382,10 @@ def test_the_matched_stage_claims_the_template_that_explains_the_record(monkeypa
     from epicycle.lines import diagnosis_families
     from epicycle.simulation import scenario as scn
     sc = scn.load(ROOT / "scenarios" / "default.toml")
-    from epicycle.kinematics import (
-        CATALOGUE,
-        carrier_speed_for_outer_race,
-        planetary_frequencies,
-    )
-    d = sc.data
-    f_c = carrier_speed_for_outer_race(d["operating"]["outer_race_speed"],
-                                       d["gearbox"]["z_planet"], d["gearbox"]["z_ring"]) / (
-        2 * math.pi)
-    db, dp, nb = CATALOGUE[d["bearing"]["catalogue"]]
-    freqs = planetary_frequencies(f_c, d["gearbox"]["z_ring"], d["gearbox"]["z_planet"], db,
-                                  dp, nb, 0.0, z_sun=d["gearbox"]["z_sun"]).as_dict()
-    families = {f.name: f for f in diagnosis_families(freqs, 3, nb, frame="carrier")}
+    freqs = dict(sc.frequencies)       # the scenario's own kinematics
+    f_c = freqs["f_c"]
+    families = {f.name: f for f in diagnosis_families(
+        freqs, sc.data["model"]["planets"], sc.geometry.n_balls, frame="carrier")}
     n_bins, fs = 40001, 10000.0
     strong = np.arange(2000, 2000 + 30 * 101, 101)
     weak_gain = np.arange(9000, 9000 + 200 * 53, 53)
