@@ -378,6 +378,18 @@ def matched_power_test(power, reference, change, healthy, *, bins: int = TEMPLAT
     if not (p.shape == r.shape == c.shape == h.shape):
         raise ValueError(f"power spectra of different lengths: {p.shape}, {r.shape}, "
                          f"{c.shape}, {h.shape}")
+    idx, d, v, _ = _matched_bins(p, r, c, h, bins, noise, one_sided, levels)
+    if idx.size == 0:
+        return 0.0, 0
+    norm = math.sqrt(NOISE_CORRELATION * float(np.sum(c[idx] ** 2 / v[idx])))
+    z = float(np.sum(c[idx] * d[idx] / v[idx])) / norm
+    return z, int(idx.size)
+
+
+def _matched_bins(p, r, c, h, bins, noise, one_sided, levels):
+    """``(idx, d, v, s)`` of :func:`matched_power_test`: the bins of largest ``c^2 / v``
+    (at most ``bins``), the difference, its variance without a fault and the noise
+    power."""
     s = pair_noise(p, r) if noise is None else np.asarray(noise, dtype=float)
     d, v = _difference(p, r, h, s, one_sided, levels)
     ok = v > 0
@@ -385,9 +397,48 @@ def matched_power_test(power, reference, change, healthy, *, bins: int = TEMPLAT
     score[ok] = c[ok] ** 2 / v[ok]
     score[0] = 0.0
     k = min(int(bins), int(np.count_nonzero(score)))
-    if k == 0:
-        return 0.0, 0
-    idx = np.argpartition(score, -k)[-k:]
-    norm = math.sqrt(NOISE_CORRELATION * float(np.sum(score[idx])))
-    z = float(np.sum(c[idx] * d[idx] / v[idx])) / norm
-    return z, k
+    idx = np.argpartition(score, -k)[-k:] if k else np.zeros(0, dtype=int)
+    return idx, d, v, s
+
+
+def matched_scale(power, reference, change, healthy, *, bins: int = TEMPLATE_BINS,
+                  noise=None, one_sided: bool = True, levels=None):
+    """``(scale, variance, bins, project)``: how large the record's change over its
+    reference is relative to the template's, the least-squares ``a`` of
+    ``P - R = a c`` over the bins and with the weights of :func:`matched_power_test`,
+    ``a = sum(c (P - R) / v) / sum(c^2 / v)`` (its ``z`` is ``a`` over its standard
+    deviation without a fault), what sizes a fault the model-matched stage found
+    (``epicycle diagnose --matched --severity``; docs/results.md).
+
+    ``variance`` is the scale's with the fault: ``NOISE_CORRELATION sum(c^2 w / v^2) /
+    sum(c^2 / v)^2``, each bin's variance ``w = v + 2 max(a c, 0) s`` (the fault's line,
+    in the record alone, beats with the record's noise, ``s`` the noise power, as a
+    healthy line does in both spectra: without it a strong fault's interval is too
+    narrow).  ``project(p)`` reads another power spectrum
+    ``p`` of the record's bins (a noise-free calibration run's) the same way against
+    ``healthy``: ``sum(c (p - healthy) / v) / sum(c^2 / v)`` on the same bins, 1 for the
+    template run itself, 0 for the healthy one.  ``bins`` is how many were read (0: no
+    bin of the template carries power; ``scale`` 0)."""
+    p = np.asarray(power, dtype=float)
+    r = np.asarray(reference, dtype=float)
+    c = np.asarray(change, dtype=float)
+    h = np.maximum(np.asarray(healthy, dtype=float), 0.0)
+    if not (p.shape == r.shape == c.shape == h.shape):
+        raise ValueError(f"power spectra of different lengths: {p.shape}, {r.shape}, "
+                         f"{c.shape}, {h.shape}")
+    idx, d, v, s = _matched_bins(p, r, c, h, bins, noise, one_sided, levels)
+    if idx.size == 0:
+        return 0.0, 0.0, 0, lambda q: 0.0
+    ci, vi = c[idx], v[idx]
+    g = float(np.sum(ci ** 2 / vi))
+    a = float(np.sum(ci * d[idx] / vi)) / g
+    w = vi + 2.0 * np.maximum(a * ci, 0.0) * s[idx]
+    var = NOISE_CORRELATION * float(np.sum(ci ** 2 * w / vi ** 2)) / g ** 2
+    hi = np.asarray(healthy, dtype=float)[idx]
+
+    def project(q):
+        q = np.asarray(q, dtype=float)
+        if q.shape != p.shape:
+            raise ValueError(f"power spectrum of {q.size} bins, the record's {p.size}")
+        return float(np.sum(ci * (q[idx] - hi) / vi)) / g
+    return a, var, int(idx.size), project

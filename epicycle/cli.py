@@ -211,8 +211,9 @@ def _severity_text(s: dict) -> str:
     if s["estimate"] is None:
         return f"{s['key']} >= {lo:.3g} {s['unit']} ({s['reason']})"
     top = f"{hi:.3g}" if hi is not None else "beyond the calibration"
-    return (f"{s['key']} = {s['estimate']:.3g} {s['unit']} (95 %: {lo:.3g} to {top}; assumes "
-            f"{', '.join(f'{k} = {v}' for k, v in s['assumes'].items())})")
+    how = ("by the template's scale, " if s.get("feature") == "template_scale" else "")
+    return (f"{s['key']} = {s['estimate']:.3g} {s['unit']} (95 %: {lo:.3g} to {top}; {how}"
+            f"assumes {', '.join(f'{k} = {v}' for k, v in s['assumes'].items())})")
 
 
 def _finite(text):

@@ -656,6 +656,10 @@ def _severities(out, ranking, families, res, raw, steps, sc, f_c, fs, n, channel
         if not row["present"] or fam is None or not fam.kinds:
             continue
         a = by_name[row["family"]]
+        if a.spectrum == "matched":
+            row["severity"] = _matched_severity(a, fam, raw, sc, f_c, fs, n, channel,
+                                                progress)
+            continue
         rec = [b.peak_hz for b in a.confirming]
         nominal = [b.centre_hz for b in a.confirming]
         in_raw = a.spectrum == "raw"
@@ -669,6 +673,32 @@ def _severities(out, ranking, families, res, raw, steps, sc, f_c, fs, n, channel
         row["severity"] = estimate(sc, fam, signal_power=power, signal_variance=var,
                                    n_lines=n_lines, feature=feature,
                                    fs=fs, n=n, f_c=f_c, channel=channel, progress=progress)
+
+
+def _matched_severity(a, fam, raw, sc, f_c, fs, n, channel, progress):
+    """The severity of a fault the model-matched stage found (it has no confirming lines
+    to read): the record's change over its reference relative to the template's
+    (:func:`epicycle.dsp.linepower.matched_scale`, on the bins and with the weights of the
+    test that found it), against the same scale of each calibration run
+    (:func:`epicycle.severity.estimate`, ``feature_name="template_scale"``): 1 at the
+    template's size, 0 for the healthy run, between for the grid's other sizes."""
+    from epicycle.dsp.envelope import amplitude_spectrum
+    from epicycle.dsp.linepower import matched_scale, pair_noise
+    from epicycle.severity import estimate, template
+    kind = a.detail["kind"]
+    p_rec, p_ref = raw[0] ** 2, raw[1] ** 2
+    noise, levels = pair_noise(p_rec, p_ref, parts=True)
+    change, healthy, _, _ = template(sc, fam, kind, fs=fs, n=n, f_c=f_c, channel=channel,
+                                     progress=progress)
+    scale, var, bins, project = matched_scale(p_rec, p_ref, change, healthy, noise=noise,
+                                              one_sided=ONE_SIDED, levels=levels)
+
+    def feature(x):
+        return project(amplitude_spectrum(x, fs=fs)[1] ** 2), 0.0, bins
+
+    return estimate(sc, fam, signal_power=scale, signal_variance=var, n_lines=bins,
+                    feature=feature, fs=fs, n=n, f_c=f_c, channel=channel,
+                    progress=progress, kind=kind, feature_name="template_scale")
 
 
 def _line_bins(assessment, df, fam=None):

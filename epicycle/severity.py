@@ -165,7 +165,8 @@ def _grid(kind, spec, sc, values, fs, n, f_c):
 
 def estimate(sc, family, *, signal_power: float, signal_variance: float, n_lines: int,
              feature, fs: float, n: int, f_c: float, channel: str,
-             progress: bool = True, kind: str | None = None) -> dict:
+             progress: bool = True, kind: str | None = None,
+             feature_name: str = "line_power") -> dict:
     """The severity entry of one present family (module docstring).
 
     Parameters
@@ -187,6 +188,12 @@ def estimate(sc, family, *, signal_power: float, signal_variance: float, n_lines
     kind : str, optional
         Which of the family's kinds to size (default its first; several kinds make the
         lines of some families: an eccentric planet's and a cracked planet tooth's).
+    feature_name : str
+        What the feature is, the output's name for it: ``"line_power"`` (default), or
+        ``"template_scale"`` for a fault the model-matched stage found
+        (:func:`epicycle.dsp.linepower.matched_scale`: the record's change over its
+        reference relative to the template run's, whose ``feature`` reads each run's
+        on the same bins; 1 at the template's size).
     """
     from epicycle.model import features
     if kind is not None and kind not in family.kinds:
@@ -223,10 +230,11 @@ def estimate(sc, family, *, signal_power: float, signal_variance: float, n_lines
         bar.close()
     sizes = [c[0] for c in curve]
     powers = [c[1] for c in curve]
-    out = {"key": spec.key, "unit": unit, "kind": kind.name,
-           "line_power": signal_power, "line_power_sigma": math.sqrt(max(signal_variance, 0.0)),
-           "lines": n_lines,
-           "curve": [{"value": s, "line_power": p} for s, p in zip(sizes, powers)],
+    fn = str(feature_name)
+    out = {"key": spec.key, "unit": unit, "kind": kind.name, "feature": fn,
+           fn: signal_power, f"{fn}_sigma": math.sqrt(max(signal_variance, 0.0)),
+           "lines" if fn == "line_power" else "bins": n_lines,
+           "curve": [{"value": s, fn: p} for s, p in zip(sizes, powers)],
            "assumes": {**calibration_table(kind, spec, values, 0.0), "channel": channel,
                        "carrier_rpm": 60.0 * f_c,
                        "load_torque": sc.data["operating"]["load_torque"]},
@@ -240,14 +248,15 @@ def estimate(sc, family, *, signal_power: float, signal_variance: float, n_lines
         out["left_out"] = [{"value": s, "reason": r} for s, r in refused]
     top = _rising(powers)
     if top < len(powers) - 1:
-        out["note"] += (f"; the line power stops growing with {spec.key} beyond "
+        out["note"] += (f"; the {fn.replace('_', ' ')} stops growing with {spec.key} beyond "
                         f"{sizes[top]:.4g} {unit}: the curve is read to there")
     sizes, powers = sizes[:top + 1], powers[:top + 1]
     if top == 0:
         out.update(estimate=None, interval_95=[None, None],
-                   reason=f"the line power does not grow with {spec.key}: no size can be read")
+                   reason=f"the {fn.replace('_', ' ')} does not grow with {spec.key}: no size "
+                   "can be read")
         return out
-    sigma = out["line_power_sigma"]
+    sigma = out[f"{fn}_sigma"]
     est = invert(signal_power, sizes, powers)
     lo = invert(signal_power - Z95 * sigma, sizes, powers)
     hi = invert(signal_power + Z95 * sigma, sizes, powers)
@@ -258,7 +267,7 @@ def estimate(sc, family, *, signal_power: float, signal_variance: float, n_lines
     out["curve_error"] = err
     out["interval_95"] = widen(est, out["interval_95_noise"], err)
     if est is None:
-        out["reason"] = (f"the line power is above the calibration's at {spec.key} = "
+        out["reason"] = (f"the {fn.replace('_', ' ')} is above the calibration's at {spec.key} = "
                          f"{sizes[-1]:.4g} {unit}: the size is at least the interval's lower "
                          "end")
     return out

@@ -38,8 +38,9 @@
     on records whose size is known: every single kind of the study at a size between the
     calibration's grid values, on the carrier IAS and the fixed sensor at 0 and +10 dB
     SNR, 10 noise realisations each, against the healthy twin.  Two readings: the
-    diagnosis's own (the present entry of the true kind: its estimate and whether its 95 %
-    interval holds the truth) and the estimator given the true family (read at the
+    diagnosis's own with ``--matched`` (the present entry of the true kind: its estimate
+    and whether its 95 % interval holds the truth; a fault the model-matched stage found
+    sized by its template scale) and the estimator given the true family (read at the
     family's catalogue lines whether or not the diagnosis names it), with the same
     computation on the healthy twin (the size must come out 0) and on records that break
     an assumption (another spall width, another load).
@@ -563,7 +564,7 @@ def severity(out: Path, workers: int = 2, duration: float = 8.0, snrs=(0.0, 10.0
                     np.save(work / "x.npy", xs)
                     np.save(work / "r.npy", hr)
                     r = diagnose(work / "x.npy", fs=fs, gearbox=gearbox, frame=frame,
-                                 reference=work / "r.npy", severity=True,
+                                 reference=work / "r.npy", severity=True, matched=True,
                                  calibration_channel=channel, progress=False)
                     hit = next((e for e in r["ranking"] if e["present"] and kind in
                                 e.get("kinds", [e["kind"]])), None)
@@ -574,7 +575,8 @@ def severity(out: Path, workers: int = 2, duration: float = 8.0, snrs=(0.0, 10.0
                                              {"estimate": s.get("estimate"),
                                               "interval": s.get("interval_95"),
                                               "interval_noise": s.get("interval_95_noise"),
-                                              "order": hit.get("order")})
+                                              "order": hit.get("order"),
+                                              "spectrum": hit.get("spectrum")})
                     for name, sig in (("given", xs), ("healthy", hs)):
                         e = from_record(sig, fs=fs, sc=healthy, family=fam, lines_hz=lines,
                                         steps=default_steps(True), reference=hr,
@@ -597,8 +599,10 @@ def severity(out: Path, workers: int = 2, duration: float = 8.0, snrs=(0.0, 10.0
             return "-"
         med = f"{np.median(est) / truth:.2f}" if est else ">top"
         # the widened interval's coverage, then the noise-only interval's
+        by_template = sum(t.get("spectrum") == "matched" for t in got)
         return (f"{med} ({sum(covers(t, truth) for t in got)}/{len(got)}; "
-                f"{sum(covers(t, truth, 'interval_noise') for t in got)})")
+                f"{sum(covers(t, truth, 'interval_noise') for t in got)})"
+                + (f" m{by_template}" if by_template else ""))
 
     heads = [f"{c} {snr:g} dB" for c, _ in LOOP_CHANNELS for snr in snrs]
     md = ["# Severity against known sizes", "",
@@ -610,7 +614,9 @@ def severity(out: Path, workers: int = 2, duration: float = 8.0, snrs=(0.0, 10.0
           "over the truth (the trials in which one was made) and in how many of them the "
           "95 % interval holds the truth (after `;` the noise-only interval's count, "
           "`interval_95_noise`).  *diagnosed*: the present entry of the true kind "
-          "(`diagnose --severity`; `-`: never present); *given*: the estimator at the true "
+          "(`diagnose --matched --severity`; `-`: never present; `mK`: K of the trials found "
+          "by the model-matched stage, sized by their template scale); *given*: the "
+          "estimator at the true "
           "family's catalogue lines below 1 kHz; *healthy*: the same on the healthy twin "
           "(the truth is 0: the share of intervals from 0).  Simulation "
           f"{t_sim:.0f} s, calibration and estimates {t_diag:.0f} s.", "",

@@ -157,6 +157,48 @@ def test_a_spall_between_the_grid_values_is_sized_and_the_healthy_record_is_zero
     assert e["estimate"] == 0.0 and e["interval_95"][0] == 0.0
 
 
+@pytest.mark.slow
+def test_a_fault_the_matched_stage_finds_is_sized_by_its_template_scale(
+        records, cal_dir, monkeypatch):
+    """A 7 um outer spall (between the grid's 5 and 7.5 um, the template at 10 um) on the
+    carrier IAS of a 2 s record at 0 dB SNR, claimed by the model-matched stage: its
+    change over the reference relative to the template's, on the calibration runs' same
+    scale, sizes it with an interval that holds 7 um and not the template's 10 um; the
+    healthy record under other noise reads an interval from 0; each calibration run's
+    scale is 0 healthy, 1 at the template's size, growing with depth."""
+    from epicycle import diagnose as dg
+    from epicycle.dsp.bands import FaultAssessment
+    from epicycle.lines import diagnosis_families
+    from epicycle.simulation.output import read_signal
+    out, _, healthy = records
+    monkeypatch.setattr(sev, "calibration_dir", lambda: cal_dir / "spall" / "cal")
+    fam = next(f for f in diagnosis_families(healthy.frequencies, 3, healthy.geometry.n_balls)
+               if f.name == "outer_spall")
+    _, x = read_signal(out / "spall.h5", "carrier_speed")
+    _, h = read_signal(out / "healthy.h5", "carrier_speed")
+    x, h = x - x.mean(), h - h.mean()
+    sigma = math.sqrt(np.mean(h ** 2))
+    g = np.random.default_rng(3)
+    rec, ref, h2 = (v + g.normal(0.0, sigma, v.size) for v in (x, h, h))
+
+    def size(signal):
+        a = FaultAssessment("outer_spall", 0.0, 0.0, True, True, "", spectrum="matched",
+                            detail={"kind": "outer_spall"})
+        raw = (amplitude_spectrum(signal, fs=20000.0)[1], amplitude_spectrum(ref, fs=20000.0)[1])
+        return dg._matched_severity(a, fam, raw, healthy, healthy.frequencies["f_c"],
+                                    20000.0, signal.size, "carrier_speed", False)
+    s = size(rec)
+    assert s["feature"] == "template_scale" and s["kind"] == "outer_spall"
+    curve = {c["value"]: c["template_scale"] for c in s["curve"]}
+    assert curve[0.0] == 0.0 and curve[1e-05] == pytest.approx(1.0, abs=1e-9)
+    assert list(curve.values()) == sorted(curve.values())
+    lo, hi = s["interval_95"]
+    assert lo <= 7e-6 <= hi < 1e-05 and s["estimate"] == pytest.approx(7e-6, rel=0.15)
+    assert s["template_scale"] > 4.0 * s["template_scale_sigma"]
+    quiet = size(h2)
+    assert quiet["interval_95"][0] == 0.0 and (quiet["estimate"] or 0.0) < 2.5e-6
+
+
 class _Done:
     def __init__(self, rc, stderr):
         self.returncode, self.stderr = rc, stderr
@@ -519,3 +561,49 @@ def test_the_curve_s_read_back_error_widens_the_interval():
     assert sev.widen(6.0, [5.9, 6.1], None) == [5.9, 6.1]
     assert sev.widen(0.0, [0.0, 1.0], 0.1) == [0.0, 1.0]
     assert sev.widen(6.0, [5.0, None], 0.1)[1] is None
+
+
+def test_the_matched_scale_reads_a_fault_of_another_size_than_the_templates(rng):
+    """:func:`epicycle.dsp.linepower.matched_scale` on complex Gaussian spectra: a fault
+    at 0.4 and 2.5 times the template's power reads that scale without bias, its stated
+    standard deviation the spread's (independent bins here: 1 / sqrt(1.5) of it, as
+    :func:`test_the_level_ratio_tells_a_reference_at_another_load` says), which the
+    variance without the fault's beat with the noise understates; the template's
+    projection of a run reads its scale exactly (1 for the template run, 0 healthy); a
+    template of other bins reads the fault as nothing."""
+    from epicycle.dsp.linepower import NOISE_CORRELATION, matched_scale
+    n = 4000
+    healthy = np.zeros(n)
+    healthy[100::300] = 50.0
+    change = np.zeros(n)
+    change[50::37] = 2.0
+    change[100::300] += 6.0          # some of the fault's power on the healthy lines
+    wrong = np.roll(change, 13)
+
+    def power(lines):
+        z = (rng.normal(size=n) + 1j * rng.normal(size=n)) / math.sqrt(2.0)
+        return np.abs(np.sqrt(lines) + z) ** 2
+
+    spreads = []
+    for size in (0.4, 2.5):
+        reads = [matched_scale(power(healthy + size * change), power(healthy), change,
+                               healthy) for _ in range(200)]
+        a = np.array([r[0] for r in reads])
+        sd = np.sqrt([r[1] for r in reads])
+        assert abs(np.mean(a) - size) < 4.0 * np.std(a) / math.sqrt(a.size)
+        assert 0.85 < np.std((a - size) / sd) * math.sqrt(NOISE_CORRELATION) < 1.15
+        spreads.append((np.std(a), np.mean(sd)))
+        project = reads[0][3]
+        assert project(healthy + change) == pytest.approx(1.0, abs=1e-12)
+        assert project(healthy) == pytest.approx(0.0, abs=1e-12)
+        assert project(healthy + size * change) == pytest.approx(size, rel=1e-12)
+    # the fault's beat with the noise: the spread, and the stated one, doubles from the
+    # smaller fault to the larger (the variance without the fault would not move)
+    assert spreads[1][0] > 1.5 * spreads[0][0] and spreads[1][1] > 1.5 * spreads[0][1]
+    other = [matched_scale(power(healthy + change), power(healthy), wrong, healthy)[0]
+             for _ in range(100)]
+    assert abs(np.mean(other)) < 0.05
+    with pytest.raises(ValueError, match="lengths"):
+        matched_scale(power(healthy)[:-1], power(healthy), change, healthy)
+    with pytest.raises(ValueError, match="bins"):
+        matched_scale(power(healthy), power(healthy), change, healthy)[3](healthy[:-1])
