@@ -218,6 +218,12 @@ def level_ratio(power, reference, healthy, noise, *, count: int = HEALTHY_LINES)
     peaks = np.flatnonzero((h[1:-1] > h[:-2]) & (h[1:-1] >= h[2:])) + 1
     peaks = peaks[(peaks > 2 * w + 1) & (peaks < h.size - w - 1)]
     peaks = peaks[np.argsort(h[peaks])[::-1][:count]]
+    return _log_mean_ratio(p, r, s, peaks)
+
+
+def _log_mean_ratio(p, r, s, peaks):
+    """:func:`level_ratio`'s ``(ratio, sd)`` at the line bins ``peaks``."""
+    w = LINE_BINS
     logs, var = [], []
     for i in peaks:
         a, b = p[i - w:i + w + 1].sum(), r[i - w:i + w + 1].sum()
@@ -238,6 +244,36 @@ def level_ratio(power, reference, healthy, noise, *, count: int = HEALTHY_LINES)
         # standard deviations, 1.4 of its scatter's)
         sd = max(sd, float(np.std(logs, ddof=1) / math.sqrt(len(logs))))
     return math.exp(mean), sd
+
+
+LEVEL_LINES = 8
+"""How many of the candidate lines :func:`level_ratio_at` compares."""
+
+
+def level_ratio_at(power, reference, noise, bins, *, count: int = LEVEL_LINES):
+    """``(ratio, sd, used)``: :func:`level_ratio` at the ``count`` strongest of the
+    candidate line bins ``bins`` (indices; e.g. a machine's mesh harmonics and their
+    sidebands, which the caller's kinematics give), chosen by the record's and the
+    reference's power together (a choice by either one alone would bias the ratio
+    towards it), and the bins used, strongest first.  ``(1.0, inf, [])`` where no
+    candidate lies inside the spectrum."""
+    p = np.asarray(power, dtype=float)
+    r = np.asarray(reference, dtype=float)
+    s = np.asarray(noise, dtype=float)
+    if not (p.shape == r.shape == s.shape) or p.ndim != 1:
+        raise ValueError(f"power, reference and noise must be 1-D of one length, got "
+                         f"{p.shape}, {r.shape}, {s.shape}")
+    if not (isinstance(count, int) and count >= 1):
+        raise ValueError(f"count = {count!r} must be a whole number >= 1")
+    w = LINE_BINS
+    cand = np.unique(np.asarray(bins, dtype=int))
+    cand = cand[(cand > 2 * w + 1) & (cand < p.size - w - 1)]
+    if cand.size == 0:
+        return 1.0, math.inf, []
+    both = np.array([p[i - w:i + w + 1].sum() + r[i - w:i + w + 1].sum() for i in cand])
+    top = cand[np.argsort(both)[::-1][:count]]
+    ratio, sd = _log_mean_ratio(p, r, s, top)
+    return ratio, sd, [int(i) for i in top]
 
 
 def predicted_lines(change, healthy, noise, bins_at, *, sd: float = None):

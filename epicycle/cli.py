@@ -177,7 +177,7 @@ def cmd_diagnose(args) -> int:
                    teeth=args.teeth, planets=args.planets, input_rpm=args.input_rpm,
                    carrier_rpm=args.carrier_rpm, frame=args.frame, reference=args.reference,
                    severity=args.severity, calibration_channel=args.calibration_channel,
-                   matched=args.matched)
+                   matched=args.matched, level_check=not args.any_reference_level)
     if args.json:
         print(json.dumps(out, indent=1))
         return 0
@@ -271,6 +271,10 @@ def _register_diagnose(sub):
                    "orders against the gearbox's simulated prediction of their power, claiming "
                    "the best only where it explains the record's strongest changes (template "
                    "runs built on demand and cached)")
+    p.add_argument("--any-reference-level", action="store_true",
+                   help="planetary with --reference: read a reference whose mesh lines stand "
+                   "more than 1.2 times apart from the record's (by default refused: a "
+                   "reference at another load or sensor gain reads as a fault)")
     p.add_argument("--calibration-channel", metavar="CHANNEL",
                    help="with --severity or --matched: the simulated signal the record "
                    "corresponds to "

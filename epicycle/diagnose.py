@@ -24,6 +24,7 @@ prediction on a healthy record of the same machine (the benchmark method).
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import NamedTuple
 
@@ -238,6 +239,57 @@ def check_reference(path, meas, reference, rmeas, fs) -> None:
                                      "point is needed")
 
 
+LEVEL_TOLERANCE = 1.2
+"""How far (a factor in power) a planetary record's mesh lines may stand from its
+reference's before the reference is refused (:func:`check_reference_level`): 10 % less
+load reads 1.22-1.36, the sweep's 0.3 ring crack moves the side sensor's 1.10 (at 5
+standard deviations; docs/results.md item 19), and a heavier crack more, so 1.15 would
+leave a fault's record 5 % from being refused."""
+LEVEL_Z = 3.0
+"""... and by how many standard deviations of the ratio's log, both needed."""
+
+
+def check_reference_level(x, h, fs, freqs, reference) -> None:
+    """A planetary record's reference must be the machine at the record's load: the
+    record's and the reference's power at the strongest of the mesh's lines
+    (:func:`epicycle.kinematics.mesh_lines_hz`: ``m f_mesh + j f_c``, ``|j| <= 3``,
+    below ``fs / 2``; :func:`epicycle.dsp.linepower.level_ratio_at`, the
+    :data:`~epicycle.dsp.linepower.LEVEL_LINES` strongest of both spectra together) may
+    differ by at most :data:`LEVEL_TOLERANCE` either way unless within :data:`LEVEL_Z`
+    standard deviations of the ratio's log (the noise's, or the lines' own scatter where
+    larger: a load moves the mesh's lines together, a fault moves some).  Otherwise a
+    one-line error: every rule that reads the record over its reference takes a
+    difference of load or of sensor gain for a fault.  Measured before it was taken
+    (docs/results.md, "what present means", item 19): the sweep's 50 rad/s twin at 80 N m
+    against the same machine at 72 N m, 1.15-1.36, refused in 24 of 27 trials (3 kept at
+    -10 dB on the sensors: 1.15-1.16 at 2.1-2.5 deviations); every fault record of the
+    detection sweep and the held-out gearbox against its twin, -10 to +10 dB, 1602
+    trials: none refused (beyond 1.2 only at 2.1 deviations or fewer, where a fault
+    takes one strong line; consistently at most 1.10, a ring crack on the side
+    sensor)."""
+    from epicycle.dsp.envelope import amplitude_spectrum
+    from epicycle.dsp.linepower import level_ratio_at, pair_noise
+    from epicycle.kinematics import mesh_lines_hz
+    m = min(x.size, h.size)       # the check's own grid (the lengths agree within 1 %)
+    f, a, _ = amplitude_spectrum(np.asarray(x[:m], dtype=float), fs=fs)
+    _, b, _ = amplitude_spectrum(np.asarray(h[:m], dtype=float), fs=fs)
+    p, r = a ** 2, b ** 2
+    df = f[1] - f[0]
+    bins = [int(round(v / df)) for v in mesh_lines_hz(freqs["f_mesh"], freqs["f_c"], fs / 2.0)]
+    ratio, sd, used = level_ratio_at(p, r, pair_noise(p, r), bins)
+    if not used or not math.isfinite(sd):
+        return
+    dev = abs(math.log(ratio)) / sd if sd > 0 else math.inf
+    if abs(math.log(ratio)) > math.log(LEVEL_TOLERANCE) and dev > LEVEL_Z:
+        raise ValueError(
+            f"--reference {reference}: the mesh's {len(used)} strongest lines (m f_mesh + j "
+            f"f_c, |j| <= 3) stand {ratio:.3g} times as strong in the record as in the "
+            f"reference ({dev:.1f} standard deviations); the rule: within a factor "
+            f"{LEVEL_TOLERANCE:g} either way, since a reference at another load or sensor gain "
+            "reads as a fault (give a healthy record at the record's load, or "
+            "--any-reference-level to read it anyway)")
+
+
 def default_steps(planetary: bool) -> dict:
     """Pipeline steps by machine, as measured (docs/results.md): a fixed-axis bearing,
     LP + MED + EMD (the paper's pipeline; on the CWRU records the kurtogram misranks 222
@@ -316,7 +368,7 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
              line_db=None, figures=None, gearbox=None, teeth=None, planets=None,
              input_rpm=None, carrier_rpm=None, frame=None, reference=None,
              reference_channel=None, severity=False, calibration_channel=None, matched=False,
-             progress=True):
+             level_check=True, progress=True):
     """Run the pipeline on a file, score the candidate faults and say which are present.
 
     ``band`` (``"emd"``, ``"kurtogram"``, None) and ``med`` default to
@@ -324,7 +376,9 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
     with a ``reference``; ``frame`` (planetary) to ``"carrier"``.  Which arguments each
     kind of machine needs: :func:`check_mode`.  A ``reference`` must be another record
     of the same machine at the same operating point, sampling rate and length
-    (:func:`check_reference`); the record must resolve the lines it is read at
+    (:func:`check_reference`; for a planetary record, with ``level_check``, its mesh
+    lines at the record's level, :func:`check_reference_level`); the record must
+    resolve the lines it is read at
     (:func:`epicycle.dsp.peaks.check_resolution`).  With ``severity`` (a planetary
     diagnosis with ``gearbox``), each present entry gains a ``severity`` estimate
     (:mod:`epicycle.severity`: simulated at the record's operating point on
@@ -370,6 +424,8 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
         from epicycle.lines import diagnosis_families
         families = {f.name: f for f in diagnosis_families(freqs, n_planets, n_balls, frame=frame,
                                                           sensor_width=width)}
+        if rmeas is not None and level_check:
+            check_reference_level(meas.signal, rmeas.signal, fs, freqs, reference)
         faults = [f.spec for f in families.values()]
         if severity:
             from epicycle.severity import calibration_channel as _channel

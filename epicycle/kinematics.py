@@ -248,6 +248,34 @@ def transfer_window(delta, width):
     return np.where(np.abs(d) <= width / 2, np.cos(np.pi * d / width) ** 2, 0.0)
 
 
+MESH_SIDEBANDS = 3
+"""How many carrier sidebands each side of a mesh harmonic :func:`mesh_lines_hz` lists."""
+
+
+def mesh_lines_hz(f_mesh: float, f_c: float, top_hz: float,
+                  sidebands: int = MESH_SIDEBANDS) -> list:
+    """The gear mesh's lines below ``top_hz`` (Hz): its harmonics ``m f_mesh`` (``m >=
+    1``) and their carrier sidebands ``m f_mesh + j f_c``, ``|j| <= sidebands`` (a fixed
+    sensor hears a planet's mesh through the transfer-path window that turns with the
+    carrier; equally spaced, sequentially phased planets also cancel some harmonics and
+    leave their sidebands), sorted.  What a reference at another load moves together
+    (``epicycle.diagnose.check_reference_level``)."""
+    for name, v in (("f_mesh", f_mesh), ("f_c", f_c), ("top_hz", top_hz)):
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            raise ValueError(f"{name} = {v!r} Hz must be a positive number")
+    if not (isinstance(sidebands, int) and sidebands >= 0):
+        raise ValueError(f"sidebands = {sidebands!r} must be a whole number >= 0")
+    out = set()
+    m = 1
+    while m * f_mesh - sidebands * f_c < top_hz:
+        for j in range(-sidebands, sidebands + 1):
+            v = m * f_mesh + j * f_c
+            if 0 < v < top_hz:
+                out.add(float(v))
+        m += 1
+    return sorted(out)
+
+
 def window_harmonics(width: float = SENSOR_WIDTH, within_db: float = WINDOW_DB,
                      max_order: int = 60) -> tuple:
     """The carrier harmonics ``m >= 1`` of a sensor's transfer-path window whose Fourier

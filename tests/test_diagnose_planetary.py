@@ -28,7 +28,14 @@ def loop(tmp_path_factory):
     # the combined case (test_the_combined_spalls_are_both_present), measured by
     # ``python -m epicycle.study.experiments diagnosis`` (docs/results.md)
     scen = build_loop(CASES, record={"duration": 8.0})
-    manifest = run_study(scen, out, workers=2, progress=False)
+    # the healthy gearbox at 15 % less load: a reference at another load (10 % reads
+    # 1.21 on the sensor, at the rule's 1.2: docs/results.md item 19)
+    from epicycle.study.scenarios import LOOP_OPERATING
+    (d, other), = build_loop(["healthy"], record={"duration": 8.0},
+                             operating={**LOOP_OPERATING,
+                                        "load_torque": 0.85 * LOOP_OPERATING["load_torque"]})
+    manifest = run_study(scen + [({**d, "id": "healthy-lighter"}, other)], out, workers=2,
+                         progress=False)
     assert all(v["status"] == "complete" for v in manifest.values()), manifest
     gearbox = out / "gearbox.toml"
     # the gearbox for --gearbox: the healthy case's own scenario (one source)
@@ -115,3 +122,37 @@ def test_command_line_with_teeth_and_figures(loop, tmp_path):
                           "--channel", "carrier_speed", "--teeth", "21", "33", "80", "--planets",
                           "3", "--bearing", "6204"], capture_output=True, text=True, cwd=ROOT)
     assert bad.returncode == 2 and "ZR" in bad.stderr and "Traceback" not in bad.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("channel, frame", CHANNELS)
+def test_a_reference_at_another_load_is_refused(loop, tmp_path, channel, frame):
+    """The healthy gearbox at 15 % less load as the reference of a healthy record of the
+    gearbox at its load, both as bare samples (no file states the load, as on a measured
+    machine): the mesh's lines stand apart beyond the rule (diagnose.check_reference_level),
+    a one-line error naming the rule; the reference at the record's load passes; the
+    check can be turned off (``--any-reference-level``: the diagnosis then runs, and
+    reads the difference of load as it may, docs/results.md item 17)."""
+    import numpy as np
+
+    from epicycle.diagnose import LEVEL_TOLERANCE
+    from epicycle.simulation.output import read_signal
+    out, gearbox = loop
+    for name in ("healthy-b", "healthy", "healthy-lighter"):
+        _, x = read_signal(out / f"{name}.h5", channel)
+        np.save(tmp_path / f"{name}.npy", x)
+    kw = dict(fs=20000.0, gearbox=gearbox, frame=frame, progress=False)
+    with pytest.raises(ValueError, match="mesh's 8 strongest lines") as exc:
+        diagnose(tmp_path / "healthy-b.npy", reference=tmp_path / "healthy-lighter.npy", **kw)
+    ratio = float(str(exc.value).split(" stand ")[1].split(" times")[0])
+    assert ratio > LEVEL_TOLERANCE and "load" in str(exc.value)
+    assert diagnose(tmp_path / "healthy-b.npy", reference=tmp_path / "healthy.npy",
+                    **kw)["present"] == []
+    diagnose(tmp_path / "healthy-b.npy", reference=tmp_path / "healthy-lighter.npy",
+             level_check=False, **kw)
+    proc = subprocess.run(
+        [sys.executable, "-m", "epicycle.cli", "diagnose", str(tmp_path / "healthy-b.npy"),
+         "--fs", "20000", "--gearbox", str(gearbox), "--frame", frame, "--reference",
+         str(tmp_path / "healthy-lighter.npy")], capture_output=True, text=True, cwd=ROOT)
+    assert proc.returncode == 2 and "--reference" in proc.stderr and "1.2 either way" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr

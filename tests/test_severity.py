@@ -303,6 +303,54 @@ def test_the_level_ratio_tells_a_reference_at_another_load(rng):
         level_ratio(p, r, healthy, noise, count=0)
 
 
+def test_the_level_ratio_at_the_mesh_lines_moves_with_load_not_with_one_line(rng):
+    """:func:`epicycle.dsp.linepower.level_ratio_at` at a machine's mesh lines
+    (:func:`epicycle.kinematics.mesh_lines_hz`) on complex Gaussian spectra: the same
+    lines read 1 within their spread; every line 1.3 times stronger (a load) reads 1.3
+    far beyond it; one strong line changed 4 times (a fault's line on a mesh harmonic)
+    moves the ratio but its scatter keeps it within 3 spreads; candidates outside the
+    spectrum are none; bad shapes are refused naming the rule."""
+    from epicycle.dsp.linepower import level_ratio_at, pair_noise
+    from epicycle.kinematics import mesh_lines_hz
+    fs, n = 2000.0, 8001          # 0.125 Hz bins
+    df = fs / 2 / (n - 1)
+    hz = mesh_lines_hz(97.0, 3.0, fs / 2)
+    assert hz[0] == 97.0 - 9.0 and 97.0 * 10 + 9.0 in hz and max(hz) < fs / 2
+    assert len([v for v in hz if abs(v - 2 * 97.0) <= 9.0]) == 7
+    bins = [int(round(v / df)) for v in hz]
+    lines = np.zeros(n)
+    lines[bins] = np.linspace(900.0, 60.0, len(bins))
+
+    def power(scale=1.0, extra=None):
+        z = (rng.normal(size=n) + 1j * rng.normal(size=n)) / math.sqrt(2.0)
+        p = lines * scale
+        if extra is not None:
+            p = p.copy()
+            p[extra[0]] *= extra[1]
+        return np.abs(np.sqrt(p) + z) ** 2
+
+    devs = []
+    for _ in range(100):
+        p, r = power(), power()
+        ratio, sd, used = level_ratio_at(p, r, pair_noise(p, r), bins)
+        assert len(used) == 8 and set(used) <= set(bins)
+        devs.append(abs(math.log(ratio)) / sd)
+    assert np.mean(np.array(devs) > 3.0) < 0.02
+    p, r = power(1.3), power()
+    ratio, sd, _ = level_ratio_at(p, r, pair_noise(p, r), bins)
+    assert ratio == pytest.approx(1.3, rel=0.03) and math.log(ratio) > 5 * sd
+    p, r = power(extra=(bins[0], 4.0)), power()
+    ratio, sd, used = level_ratio_at(p, r, pair_noise(p, r), bins)
+    assert used[0] == bins[0] and ratio > 1.2 and abs(math.log(ratio)) / sd < 3.0
+    assert level_ratio_at(p, r, pair_noise(p, r), [n + 5, 1]) == (1.0, math.inf, [])
+    with pytest.raises(ValueError, match="one length"):
+        level_ratio_at(p[:-1], r, pair_noise(p, r), bins)
+    with pytest.raises(ValueError, match="f_mesh"):
+        mesh_lines_hz(-1.0, 3.0, 1000.0)
+    with pytest.raises(ValueError, match="sidebands"):
+        mesh_lines_hz(97.0, 3.0, 1000.0, sidebands=-1)
+
+
 def test_the_one_sided_statistic_gains_where_the_reference_is_noise_and_stays_unbiased(rng):
     """Where the reference is noise alone the one-sided statistic reads the record
     against the noise floor: sqrt(2) more deflection on a change in quiet bins, none
