@@ -269,8 +269,9 @@ def _register_diagnose(sub):
                    "by its lines (or only weak evidence: a waviness order or a harmonic sum "
                    "in the raw spectrum), test the tooth faults, the spalls and the present "
                    "orders against the gearbox's simulated prediction of their power, claiming "
-                   "the best only where it explains the record's strongest changes (template "
-                   "runs built on demand and cached)")
+                   "the best only where it explains the record's strongest changes; and a "
+                   "present waviness's order is chosen among its best-scoring orders by their "
+                   "simulations (template runs built on demand and cached)")
     p.add_argument("--any-reference-level", action="store_true",
                    help="planetary with --reference: read a reference whose mesh lines stand "
                    "more than 1.2 times apart from the record's (by default refused: a "

@@ -464,7 +464,7 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
     res = benchmark(meas.signal, fs=fs, lp=True, reference=ref, **steps)
     kw = dict(tolerance=tolerance, threshold_db=threshold_db, line_db=line_db,
               reference=ref_spec)
-    raw = matched_out = None
+    raw = matched_out = order_out = None
     if families:
         if rmeas is not None:   # the record's and the reference's own lines (assess_families)
             from epicycle.dsp.envelope import amplitude_spectrum
@@ -472,6 +472,10 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
                    amplitude_spectrum(rmeas.signal, fs=fs)[1])
         ranking = assess_families(res.frequencies, res.squared_spectrum, families, raw=raw,
                                   **kw)
+        if matched and raw is not None:
+            order_out = _matched_order(ranking, families, raw, gear_sc, freqs["f_c"], fs,
+                                       meas.signal.size, meas.channel, calibration_channel,
+                                       frame, progress)
         if matched and raw is not None and all(_weak(a, families) for a in ranking
                                                if a.present):
             matched_out = _matched(ranking, families, raw, gear_sc, freqs["f_c"], fs,
@@ -498,6 +502,8 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
     }
     if matched_out is not None:
         out["matched"] = matched_out
+    if order_out:
+        out["matched_order"] = order_out
     out["present"] = list(dict.fromkeys(r["fault"] for r in out["ranking"] if r["present"]))
     if severity:
         _severities(out, ranking, families, res, raw, steps, gear_sc, freqs["f_c"], fs,
@@ -544,6 +550,117 @@ def _weak(a, families) -> bool:
     fam = families.get(a.fault)
     return (a.spectrum == "raw" and fam is not None and not fam.impacts
             and (fam.searched or a.by_comb))
+
+
+ORDER_CANDIDATES = 3
+"""Beside a present order, how many of its kind's best-scoring other orders the
+model-matched order test (:func:`_matched_order`) simulates."""
+
+
+def _matched_order(ranking, families, raw, sc, f_c, fs, n, record_channel, given, frame,
+                   progress):
+    """The order of a present waviness by the model-matched test (``--matched``): the
+    lines of a strong distributed fault stand dense on a housing sensor, and neighbouring
+    orders' combs and sub-lattices (order 28 on every other line of 14, or 20 and 22 on
+    its mixing products) read as well as or better than the true one's, so a line score
+    picks among them by little (docs/results.md, "what present means", item 20).  For
+    each kind with a present order: that order, the :data:`ORDER_CANDIDATES`
+    best-scoring others of the kind (present or not) and the divisors of these among the
+    kind's orders (a sub-lattice's: 14 beside 28) are each simulated at the record's
+    operating point (:func:`epicycle.severity.template`, cached) and tested against the
+    record less its reference (:func:`epicycle.dsp.linepower.matched_power_test`); the
+    best passing the normal quantile of :data:`MATCHED_P` over the number of tests and
+    explaining the record's strongest changes (:func:`~epicycle.dsp.linepower.explained_changes`)
+    becomes the kind's one present order (its lines as assessed), the others not
+    claimed.  Where none passes, the line verdict stands.  Returns what was tested (the
+    output's ``matched_order``), empty where no order is present."""
+    from scipy.stats import norm
+
+    from epicycle.dsp.linepower import (
+        EXPLAINED,
+        explained_changes,
+        matched_power_test,
+        pair_noise,
+    )
+    from epicycle.severity import calibration_channel, template
+    by_kind = {}
+    for a in ranking:
+        fam = families.get(a.fault)
+        if fam is not None and fam.searched:
+            by_kind.setdefault(fam.kinds[0], []).append(a)
+    kinds = {k: v for k, v in by_kind.items() if any(a.present for a in v)}
+    if not kinds:
+        return {}
+    try:
+        channel = calibration_channel(sc.data, record_channel, given, frame)
+    except ValueError as exc:
+        return {"reason": f"not run: {exc}"}
+    p_rec, p_ref = raw[0] ** 2, raw[1] ** 2
+    noise, levels = pair_noise(p_rec, p_ref, parts=True)
+    out = {}
+    for kind, orders in kinds.items():
+        present = [a for a in orders if a.present]
+        others = sorted((a for a in orders if not a.present), key=lambda a: a.score,
+                        reverse=True)[:ORDER_CANDIDATES]
+        # and every order whose lines hold a candidate's (its divisors: order 14's lines
+        # are at every multiple of 14, 28's at every other one of them)
+        chosen = {a.fault for a in present + others}
+        tried = {families[x].order for x in chosen} - {None}   # (odd ball waviness: merged)
+        divisors = [a for a in orders if a.fault not in chosen and families[a.fault].order
+                    and any(m % families[a.fault].order == 0 for m in tried)]
+        tests, left, spectra = [], [], {}
+        for a in present + others + divisors:
+            fam = families[a.fault]
+            try:
+                t = template(sc, fam, kind, fs=fs, n=n, f_c=f_c, channel=channel,
+                             progress=progress)
+            except ValueError as exc:
+                left.append({"order": fam.order, "reason": str(exc)})
+                continue
+            if t[0].shape != p_rec.shape:
+                left.append({"order": fam.order, "reason": "the template run's spectrum has "
+                             f"{t[0].size} bins, the record's {p_rec.size}"})
+                continue
+            z, _ = matched_power_test(p_rec, p_ref, t[0], t[1], noise=noise,
+                                      one_sided=ONE_SIDED, levels=levels)
+            tests.append({"family": a.fault, "order": fam.order, "z": round(z, 3),
+                          "lines": bool(a.present)})
+            spectra[a.fault] = t
+        entry = {"tests": tests}
+        if left:
+            entry["left_out"] = left
+        out[kind] = entry
+        if not tests:
+            continue
+        thr = float(norm.isf(MATCHED_P / len(tests)))
+        entry["threshold"] = round(thr, 3)
+        best = max(tests, key=lambda t: t["z"])
+        if best["z"] <= thr:
+            entry["chosen"] = None
+            continue
+        t = spectra[best["family"]]
+        share, _ = explained_changes(p_rec, p_ref, t[0], t[1], noise=noise, levels=levels)
+        if share is not None and share < EXPLAINED:
+            entry["chosen"] = None
+            entry["refused"] = (f"order {best['order']} (z = {best['z']:.1f}) puts power at "
+                                f"{share:.0%} of the record's strongest changes")
+            continue
+        entry["chosen"] = best["order"]
+        rest = ", ".join(f"{x['order']}: {x['z']:.1f}" for x in tests if x is not best)
+        z_of = {x["family"]: x["z"] for x in tests}
+        for a in orders:
+            if a.fault == best["family"]:
+                was = "" if a.present else f" (by its lines alone not present: {a.reason})"
+                a.present = True
+                a.reason = (f"the order by the model-matched test{was}: its simulation "
+                            f"reads z = {best['z']:.1f}, above {thr:.2f}; the other orders "
+                            f"tested {rest}")
+            elif a.present:
+                a.present = False
+                a.reason = (f"{a.reason}; not the order by the model-matched test: order "
+                            f"{best['order']}'s simulation reads z = {best['z']:.1f}, this "
+                            f"one's {z_of.get(a.fault, float('nan')):.1f}")
+    return out
 
 
 def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, frame, progress):

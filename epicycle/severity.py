@@ -305,10 +305,12 @@ def template(sc, family, kind: str, *, fs: float, n: int, f_c: float, channel: s
     return spectra[0] - spectra[1], spectra[1], size, spec.key
 
 
-@functools.lru_cache(maxsize=16)
+@functools.lru_cache(maxsize=64)
 def _power(path: str, mtime_ns: int, channel: str, fs: float):
     """The raw power spectrum of one cached run's channel, kept in the process (a detection
-    sweep reads the same templates for every trial of a record: 0.33 s each time before);
+    sweep reads the same templates for every trial of a record: 0.33 s each time before;
+    64 of them, 0.64 MB each for an 8 s record at 20 kHz: a record's templates of the
+    tooth faults, the spalls and the orders the order test tries);
     keyed by the file's modification time too, so a rewritten run is read again."""
     from epicycle.dsp.envelope import amplitude_spectrum
     from epicycle.simulation.output import read_signal as read_result

@@ -655,3 +655,66 @@ def test_the_matched_scale_reads_a_fault_of_another_size_than_the_templates(rng)
         matched_scale(power(healthy)[:-1], power(healthy), change, healthy)
     with pytest.raises(ValueError, match="bins"):
         matched_scale(power(healthy), power(healthy), change, healthy)[3](healthy[:-1])
+
+
+def test_the_order_of_a_present_waviness_is_the_best_template_s(monkeypatch, rng):
+    """The model-matched order test (:func:`epicycle.diagnose._matched_order`) on
+    synthetic spectra with the simulator's templates replaced by known ones: order 22 is
+    present by its lines, 14, 28 and the merged odd orders score best of the rest.  The record gains at
+    order 14's template's bins (28's template holds every other one of them, a
+    sub-lattice; 22's sits where the record gains a little): 14 becomes the one present
+    order, 22 is withdrawn saying why.  On a record with no gain no test passes and the
+    line verdict stands; where the record's strongest gains lie off every template the
+    best is refused and the line verdict stands too."""
+    from epicycle import diagnose as dg
+    from epicycle.dsp.bands import FaultAssessment
+    from epicycle.lines import diagnosis_families
+    from epicycle.simulation import scenario as scn
+    sc = scn.load(ROOT / "scenarios" / "default.toml")
+    freqs = dict(sc.frequencies)
+    families = {f.name: f for f in diagnosis_families(
+        freqs, sc.data["model"]["planets"], sc.geometry.n_balls, frame="carrier")}
+    n_bins, fs = 40001, 10000.0
+    lattice = np.arange(3000, 3000 + 40 * 211, 211)
+    beside = np.arange(20011, 20011 + 40 * 97, 97)
+    strong = np.arange(31000, 31000 + 30 * 61, 61)
+    changes = {14: [(lattice, 20.0)], 28: [(lattice[::2], 20.0)], 22: [(beside, 20.0)]}
+
+    def template(sc_, fam, kind, **kw):
+        c = np.zeros(n_bins)
+        for bins, g in changes.get(fam.order, []):
+            c[bins] = g
+        return c, np.zeros(n_bins), 1.0, "amp"
+    monkeypatch.setattr(sev, "template", template)
+    scores = {22: 13.0, 14: 18.0, 28: 17.0, None: 16.0}   # None: the odd orders' family
+
+    def ranking():
+        out = []
+        for name, fam in families.items():
+            if fam.kinds == ("ball_waviness",):
+                out.append(FaultAssessment(name, scores.get(fam.order, 1.0), 1.0, False,
+                                           fam.order == 22, "its lines stand"))
+        return out
+
+    def run(gains):
+        rec, ref = rng.exponential(size=n_bins), rng.exponential(size=n_bins)
+        for bins, g in gains:
+            rec[bins] += g
+        r = ranking()
+        out = dg._matched_order(r, families, (np.sqrt(rec), np.sqrt(ref)), sc,
+                                freqs["f_c"], fs, 80000, "carrier_speed", None, "carrier",
+                                False)
+        run.last = {families[a.fault].order: a for a in r}
+        return out["ball_waviness"], {families[a.fault].order: a for a in r if a.present}
+    entry, present = run([(lattice, 15.0), (beside, 1.0)])
+    z = {t["order"]: t["z"] for t in entry["tests"]}
+    # and the divisors of those among the searched orders (2 and 4: their lines hold
+    # every even order's), whose templates here add nothing
+    assert set(z) == {22, 14, 28, None, 2, 4} and entry["chosen"] == 14
+    assert z[14] > z[28] > z[22] > entry["threshold"] > max(z[None], z[2], z[4])
+    assert list(present) == [14] and "model-matched" in present[14].reason
+    assert "not the order by the model-matched test" in run.last[22].reason
+    entry, present = run([])
+    assert entry["chosen"] is None and list(present) == [22]
+    entry, present = run([(strong, 60.0), (lattice, 3.0)])
+    assert entry["chosen"] is None and "refused" in entry and list(present) == [22]
