@@ -407,6 +407,18 @@ def matched_power_test(power, reference, change, healthy, *, bins: int = TEMPLAT
     14; the level check of :func:`quiet_floor` came after): a 0.3 ring crack at 70 rad/s
     on the carrier IAS at 0 dB, 3.3 on average over 10 realisations, stands 4.3 (9 of
     10 above the threshold); in the detection sweep 0.80 -> 0.97 found at 40-70 rad/s."""
+    p, r, c, h = _spectra(power, reference, change, healthy)
+    idx, d, v, _ = _matched_bins(p, r, c, h, bins, noise, one_sided, levels)
+    if idx.size == 0:
+        return 0.0, 0
+    norm = math.sqrt(NOISE_CORRELATION * float(np.sum(c[idx] ** 2 / v[idx])))
+    z = float(np.sum(c[idx] * d[idx] / v[idx])) / norm
+    return z, int(idx.size)
+
+
+def _spectra(power, reference, change, healthy):
+    """The four spectra of :func:`matched_power_test` as float arrays (the healthy one
+    clipped at 0), refused unless of one length."""
     p = np.asarray(power, dtype=float)
     r = np.asarray(reference, dtype=float)
     c = np.asarray(change, dtype=float)
@@ -414,12 +426,7 @@ def matched_power_test(power, reference, change, healthy, *, bins: int = TEMPLAT
     if not (p.shape == r.shape == c.shape == h.shape):
         raise ValueError(f"power spectra of different lengths: {p.shape}, {r.shape}, "
                          f"{c.shape}, {h.shape}")
-    idx, d, v, _ = _matched_bins(p, r, c, h, bins, noise, one_sided, levels)
-    if idx.size == 0:
-        return 0.0, 0
-    norm = math.sqrt(NOISE_CORRELATION * float(np.sum(c[idx] ** 2 / v[idx])))
-    z = float(np.sum(c[idx] * d[idx] / v[idx])) / norm
-    return z, int(idx.size)
+    return p, r, c, h
 
 
 def _matched_bins(p, r, c, h, bins, noise, one_sided, levels):
@@ -455,13 +462,7 @@ def matched_scale(power, reference, change, healthy, *, bins: int = TEMPLATE_BIN
     ``healthy``: ``sum(c (p - healthy) / v) / sum(c^2 / v)`` on the same bins, 1 for the
     template run itself, 0 for the healthy one.  ``bins`` is how many were read (0: no
     bin of the template carries power; ``scale`` 0)."""
-    p = np.asarray(power, dtype=float)
-    r = np.asarray(reference, dtype=float)
-    c = np.asarray(change, dtype=float)
-    h = np.maximum(np.asarray(healthy, dtype=float), 0.0)
-    if not (p.shape == r.shape == c.shape == h.shape):
-        raise ValueError(f"power spectra of different lengths: {p.shape}, {r.shape}, "
-                         f"{c.shape}, {h.shape}")
+    p, r, c, h = _spectra(power, reference, change, healthy)
     idx, d, v, s = _matched_bins(p, r, c, h, bins, noise, one_sided, levels)
     if idx.size == 0:
         return 0.0, 0.0, 0, lambda q: 0.0
