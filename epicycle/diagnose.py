@@ -552,6 +552,24 @@ def _weak(a, families) -> bool:
             and (fam.searched or a.by_comb))
 
 
+def _template_test(sc, fam, kind, p_rec, p_ref, noise, levels, *, fs, n, f_c, channel,
+                   progress):
+    """``(template, z, bins)``: the simulator's template of ``kind`` in ``fam``
+    (:func:`epicycle.severity.template`, cached) against the record's power ``p_rec``
+    less its reference's ``p_ref`` (:func:`epicycle.dsp.linepower.matched_power_test`
+    with their ``noise`` and ``levels``); a ValueError naming why where it cannot be run
+    (the kind's or the scenario's rule, a spectrum of another length)."""
+    from epicycle.dsp.linepower import matched_power_test
+    from epicycle.severity import template
+    t = template(sc, fam, kind, fs=fs, n=n, f_c=f_c, channel=channel, progress=progress)
+    if t[0].shape != p_rec.shape:
+        raise ValueError(f"the template run's spectrum has {t[0].size} bins, the record's "
+                         f"{p_rec.size}")
+    z, k = matched_power_test(p_rec, p_ref, t[0], t[1], noise=noise, one_sided=ONE_SIDED,
+                              levels=levels)
+    return t, z, k
+
+
 ORDER_CANDIDATES = 3
 """Beside a present order, how many of its kind's best-scoring other orders the
 model-matched order test (:func:`_matched_order`) simulates."""
@@ -579,10 +597,9 @@ def _matched_order(ranking, families, raw, sc, f_c, fs, n, record_channel, given
     from epicycle.dsp.linepower import (
         EXPLAINED,
         explained_changes,
-        matched_power_test,
         pair_noise,
     )
-    from epicycle.severity import calibration_channel, template
+    from epicycle.severity import calibration_channel
     by_kind = {}
     for a in ranking:
         fam = families.get(a.fault)
@@ -612,17 +629,11 @@ def _matched_order(ranking, families, raw, sc, f_c, fs, n, record_channel, given
         for a in present + others + divisors:
             fam = families[a.fault]
             try:
-                t = template(sc, fam, kind, fs=fs, n=n, f_c=f_c, channel=channel,
-                             progress=progress)
+                t, z, _ = _template_test(sc, fam, kind, p_rec, p_ref, noise, levels, fs=fs,
+                                         n=n, f_c=f_c, channel=channel, progress=progress)
             except ValueError as exc:
                 left.append({"order": fam.order, "reason": str(exc)})
                 continue
-            if t[0].shape != p_rec.shape:
-                left.append({"order": fam.order, "reason": "the template run's spectrum has "
-                             f"{t[0].size} bins, the record's {p_rec.size}"})
-                continue
-            z, _ = matched_power_test(p_rec, p_ref, t[0], t[1], noise=noise,
-                                      one_sided=ONE_SIDED, levels=levels)
             tests.append({"family": a.fault, "order": fam.order, "z": round(z, 3),
                           "lines": bool(a.present)})
             spectra[a.fault] = t
@@ -693,11 +704,10 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
     from epicycle.dsp.linepower import (
         EXPLAINED,
         explained_changes,
-        matched_power_test,
         pair_noise,
         predicted_lines,
     )
-    from epicycle.severity import calibration_channel, template
+    from epicycle.severity import calibration_channel
     try:
         channel = calibration_channel(sc.data, record_channel, given, frame)
     except ValueError as exc:
@@ -714,17 +724,11 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
             continue
         for kind in fam.kinds:
             try:
-                t = template(sc, fam, kind, fs=fs, n=n, f_c=f_c, channel=channel,
-                             progress=progress)
+                t, z, k = _template_test(sc, fam, kind, p_rec, p_ref, noise, levels, fs=fs,
+                                         n=n, f_c=f_c, channel=channel, progress=progress)
             except ValueError as exc:
                 left.append({"family": fam.name, "kind": kind, "reason": str(exc)})
                 continue
-            if t[0].shape != p_rec.shape:
-                left.append({"family": fam.name, "kind": kind, "reason": "the template run's "
-                             f"spectrum has {t[0].size} bins, the record's {p_rec.size}"})
-                continue
-            z, k = matched_power_test(p_rec, p_ref, t[0], t[1], noise=noise,
-                                      one_sided=ONE_SIDED, levels=levels)
             tests.append({"family": fam.name, "kind": kind, "z": round(z, 3), "bins": k,
                           "template": {t[3]: t[2]}})
             templates[(fam.name, kind)] = t
