@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import get_window, hilbert
+from scipy.signal import czt, get_window, hilbert
 
 from . import _checks
 
@@ -34,7 +34,8 @@ class Spectrum:
 
 
 def amplitude_spectrum(x, *, fs: float, window: str = "hann", resolution: float | None = None,
-                       reference_hz: float | None = None, axis: int = -1):
+                       reference_hz: float | None = None, axis: int = -1,
+                       grid_n: int | None = None):
     """One-sided amplitude spectrum of ``x`` (mean removed, window-corrected).
 
     Parameters
@@ -48,6 +49,12 @@ def amplitude_spectrum(x, *, fs: float, window: str = "hann", resolution: float 
         ``1 / resolution``.
     reference_hz : float, optional
         Reference speed (Hz) to express frequencies in orders.
+    grid_n : int, optional
+        Evaluate the spectrum on the grid of a record of ``grid_n`` samples (``k fs /
+        grid_n``, ``grid_n // 2 + 1`` points) instead of its own: the windowed signal's
+        transform sampled there by the chirp z-transform (:func:`scipy.signal.czt`), so
+        that two records whose lengths differ a little are compared bin by bin at the
+        same frequencies (a reference beside its record), not truncated or padded.
 
     Returns
     -------
@@ -57,7 +64,7 @@ def amplitude_spectrum(x, *, fs: float, window: str = "hann", resolution: float 
     fs = _checks.positive(fs, "fs")
     x = _checks.signal(x, "x", axis, min_length=4)
     n = x.shape[-1]
-    df = fs / n
+    df = fs / n       # the record's own resolution (also on another grid_n)
     if resolution is not None:
         resolution = _checks.positive(resolution, "resolution")
         if df > resolution * (1 + 1e-9):
@@ -66,9 +73,17 @@ def amplitude_spectrum(x, *, fs: float, window: str = "hann", resolution: float 
                              f"{int(np.ceil(fs / resolution))} samples")
     w = get_window(window, n)
     d = x - x.mean(axis=-1, keepdims=True)
-    amp = np.abs(np.fft.rfft(d * w, axis=-1)) * 2.0 / np.sum(w)
+    if grid_n is None or int(grid_n) == n:
+        amp = np.abs(np.fft.rfft(d * w, axis=-1)) * 2.0 / np.sum(w)
+        grid = n
+    else:
+        if isinstance(grid_n, bool) or not (isinstance(grid_n, (int, np.integer)) and grid_n >= 4):
+            raise ValueError(f"grid_n = {grid_n!r} must be a whole number of samples >= 4")
+        grid = int(grid_n)
+        amp = np.abs(czt(d * w, m=grid // 2 + 1, w=np.exp(-2j * np.pi / grid), a=1.0,
+                         axis=-1)) * 2.0 / np.sum(w)
     amp[..., 0] /= 2.0
-    f = np.fft.rfftfreq(n, 1.0 / fs)
+    f = np.fft.rfftfreq(grid, 1.0 / fs)
     orders = None
     if reference_hz is not None:
         orders = f / _checks.positive(reference_hz, "reference_hz")

@@ -24,6 +24,7 @@ prediction on a healthy record of the same machine (the benchmark method).
 
 from __future__ import annotations
 
+import functools
 import math
 from pathlib import Path
 from typing import NamedTuple
@@ -205,6 +206,41 @@ guards against lines of mechanisms outside the families (CWRU record 130: 16 dB 
 1.5 BPFO)."""
 
 
+class RawSpectra(tuple):
+    """``(record, reference)``: the raw amplitude spectra of a record and its reference on
+    one grid, with their power spectra and pair noise (:attr:`powers`) computed once for
+    every stage that reads them (the reference-level check, the model-matched order test,
+    the model-matched test and its severity)."""
+
+    def __new__(cls, record, reference):
+        return super().__new__(cls, (record, reference))
+
+    @functools.cached_property
+    def powers(self):
+        """``(p_rec, p_ref, noise, levels)``: both power spectra and
+        :func:`epicycle.dsp.linepower.pair_noise` of them (``parts=True``)."""
+        from epicycle.dsp.linepower import pair_noise
+        p, r = self[0] ** 2, self[1] ** 2
+        noise, levels = pair_noise(p, r, parts=True)
+        return p, r, noise, levels
+
+
+def raw_spectra(x, h, fs) -> RawSpectra:
+    """The record ``x``'s and its reference ``h``'s raw amplitude spectra, both on the
+    record's grid (a reference whose length differs, within 1 %, evaluated at the
+    record's frequencies: :func:`epicycle.dsp.envelope.amplitude_spectrum`'s ``grid_n``;
+    every stage reading them compares bin with bin)."""
+    from epicycle.dsp.envelope import amplitude_spectrum
+    x = np.asarray(x, dtype=float)
+    return RawSpectra(amplitude_spectrum(x, fs=fs)[1],
+                      amplitude_spectrum(np.asarray(h, dtype=float), fs=fs, grid_n=x.size)[1])
+
+
+def _powers(raw):
+    """:attr:`RawSpectra.powers` of ``raw`` (a :class:`RawSpectra` or a plain pair)."""
+    return (raw if isinstance(raw, RawSpectra) else RawSpectra(*raw)).powers
+
+
 def check_reference(path, meas, reference, rmeas, fs) -> None:
     """A healthy reference is a claim about the same machine: another record (not the
     record itself) at the same sampling rate, of the same length within 1 %, and, where
@@ -249,7 +285,7 @@ LEVEL_Z = 3.0
 """... and by how many standard deviations of the ratio's log, both needed."""
 
 
-def check_reference_level(x, h, fs, freqs, reference) -> None:
+def check_reference_level(x, h, fs, freqs, reference, raw=None) -> None:
     """A planetary record's reference must be the machine at the record's load: the
     record's and the reference's power at the strongest of the mesh's lines
     (:func:`epicycle.kinematics.mesh_lines_hz`: ``m f_mesh + j f_c``, ``|j| <= 3``,
@@ -266,17 +302,16 @@ def check_reference_level(x, h, fs, freqs, reference) -> None:
     detection sweep and the held-out gearbox against its twin, -10 to +10 dB, 1602
     trials: none refused (beyond 1.2 only at 2.1 deviations or fewer, where a fault
     takes one strong line; consistently at most 1.10, a ring crack on the side
-    sensor)."""
-    from epicycle.dsp.envelope import amplitude_spectrum
-    from epicycle.dsp.linepower import level_ratio_at, pair_noise
+    sensor).  ``raw``: the two signals' :class:`RawSpectra` on the record's grid
+    (:func:`raw_spectra`), where the diagnosis has them; otherwise computed here."""
+    from epicycle.dsp.linepower import level_ratio_at
     from epicycle.kinematics import mesh_lines_hz
-    m = min(x.size, h.size)       # the check's own grid (the lengths agree within 1 %)
-    f, a, _ = amplitude_spectrum(np.asarray(x[:m], dtype=float), fs=fs)
-    _, b, _ = amplitude_spectrum(np.asarray(h[:m], dtype=float), fs=fs)
-    p, r = a ** 2, b ** 2
-    df = f[1] - f[0]
+    if raw is None:
+        raw = raw_spectra(x, h, fs)
+    p, r, noise, _ = _powers(raw)
+    df = fs / x.size   # the record's grid: numpy.fft.rfftfreq(x.size, 1 / fs)
     bins = [int(round(v / df)) for v in mesh_lines_hz(freqs["f_mesh"], freqs["f_c"], fs / 2.0)]
-    ratio, sd, used = level_ratio_at(p, r, pair_noise(p, r), bins)
+    ratio, sd, used = level_ratio_at(p, r, noise, bins)
     if not used or not math.isfinite(sd):
         return
     dev = abs(math.log(ratio)) / sd if sd > 0 else math.inf
@@ -410,7 +445,7 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
         line_db = REFERENCE_LINE_DB if reference is not None else LINE_DB
     meas = read_signal(path, channel=channel)
     fs = resolve(fs, meas.fs, "fs", path)
-    rmeas = None
+    rmeas = raw = None
     if reference is not None:
         rmeas = read_signal(reference, channel=reference_channel or meas.channel)
         check_reference(path, meas, reference, rmeas, fs)
@@ -424,8 +459,10 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
         from epicycle.lines import diagnosis_families
         families = {f.name: f for f in diagnosis_families(freqs, n_planets, n_balls, frame=frame,
                                                           sensor_width=width)}
-        if rmeas is not None and level_check:
-            check_reference_level(meas.signal, rmeas.signal, fs, freqs, reference)
+        if rmeas is not None:   # the record's and the reference's own lines (assess_families)
+            raw = raw_spectra(meas.signal, rmeas.signal, fs)
+            if level_check:
+                check_reference_level(meas.signal, rmeas.signal, fs, freqs, reference, raw)
         faults = [f.spec for f in families.values()]
         if severity:
             from epicycle.severity import calibration_channel as _channel
@@ -464,12 +501,8 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
     res = benchmark(meas.signal, fs=fs, lp=True, reference=ref, **steps)
     kw = dict(tolerance=tolerance, threshold_db=threshold_db, line_db=line_db,
               reference=ref_spec)
-    raw = matched_out = order_out = None
+    matched_out = order_out = None
     if families:
-        if rmeas is not None:   # the record's and the reference's own lines (assess_families)
-            from epicycle.dsp.envelope import amplitude_spectrum
-            raw = (amplitude_spectrum(meas.signal, fs=fs)[1],
-                   amplitude_spectrum(rmeas.signal, fs=fs)[1])
         ranking = assess_families(res.frequencies, res.squared_spectrum, families, raw=raw,
                                   **kw)
         if matched and raw is not None:
@@ -597,7 +630,6 @@ def _matched_order(ranking, families, raw, sc, f_c, fs, n, record_channel, given
     from epicycle.dsp.linepower import (
         EXPLAINED,
         explained_changes,
-        pair_noise,
     )
     from epicycle.severity import calibration_channel
     by_kind = {}
@@ -612,8 +644,7 @@ def _matched_order(ranking, families, raw, sc, f_c, fs, n, record_channel, given
         channel = calibration_channel(sc.data, record_channel, given, frame)
     except ValueError as exc:
         return {"reason": f"not run: {exc}"}
-    p_rec, p_ref = raw[0] ** 2, raw[1] ** 2
-    noise, levels = pair_noise(p_rec, p_ref, parts=True)
+    p_rec, p_ref, noise, levels = _powers(raw)
     out = {}
     for kind, orders in kinds.items():
         present = [a for a in orders if a.present]
@@ -704,7 +735,6 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
     from epicycle.dsp.linepower import (
         EXPLAINED,
         explained_changes,
-        pair_noise,
         predicted_lines,
     )
     from epicycle.severity import calibration_channel
@@ -712,8 +742,7 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
         channel = calibration_channel(sc.data, record_channel, given, frame)
     except ValueError as exc:
         return {"tests": [], "reason": f"not run: {exc}"}
-    p_rec, p_ref = raw[0] ** 2, raw[1] ** 2
-    noise, levels = pair_noise(p_rec, p_ref, parts=True)
+    p_rec, p_ref, noise, levels = _powers(raw)
     tests, left, templates = [], [], {}
     orders = {x.fault for x in ranking if x.present and x.fault in families
               and families[x.fault].searched}
@@ -860,11 +889,10 @@ def _matched_severity(a, fam, raw, sc, f_c, fs, n, channel, progress):
     (:func:`epicycle.severity.estimate`, ``feature_name="template_scale"``): 1 at the
     template's size, 0 for the healthy run, between for the grid's other sizes."""
     from epicycle.dsp.envelope import amplitude_spectrum
-    from epicycle.dsp.linepower import matched_scale, pair_noise
+    from epicycle.dsp.linepower import matched_scale
     from epicycle.severity import estimate, template
     kind = a.detail["kind"]
-    p_rec, p_ref = raw[0] ** 2, raw[1] ** 2
-    noise, levels = pair_noise(p_rec, p_ref, parts=True)
+    p_rec, p_ref, noise, levels = _powers(raw)
     change, healthy, _, _ = template(sc, fam, kind, fs=fs, n=n, f_c=f_c, channel=channel,
                                      progress=progress)
     scale, var, bins, project = matched_scale(p_rec, p_ref, change, healthy, noise=noise,

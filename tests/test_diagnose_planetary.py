@@ -10,6 +10,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 from conftest import ROOT
 
@@ -122,6 +123,28 @@ def test_command_line_with_teeth_and_figures(loop, tmp_path):
                           "--channel", "carrier_speed", "--teeth", "21", "33", "80", "--planets",
                           "3", "--bearing", "6204"], capture_output=True, text=True, cwd=ROOT)
     assert bad.returncode == 2 and "ZR" in bad.stderr and "Traceback" not in bad.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("channel, frame", CHANNELS)
+def test_a_reference_of_another_length_is_read_at_the_records_frequencies(loop, tmp_path,
+                                                                          channel, frame):
+    """A reference 0.5 % shorter than its record (the rule allows 1 %): its raw spectrum
+    is evaluated at the record's frequencies (``diagnose.raw_spectra``), so a healthy
+    record still shows nothing and a spall only itself.  Before (the reference's own
+    grid read bin by bin against the record's: 5 Hz apart at 1 kHz), a healthy record
+    on the detection sweep's gearbox read as three tooth faults, on the IAS and the
+    sensor alike, and ``--matched`` stopped on numpy's broadcasting error."""
+    from epicycle.simulation.output import read_signal
+    out, gearbox = loop
+    _, h = read_signal(out / "healthy.h5", channel)
+    np.save(tmp_path / "short.npy", h[: int(h.size * 0.995)])
+    kw = dict(fs=20000.0, gearbox=gearbox, frame=frame, progress=False,
+              reference=tmp_path / "short.npy")
+    for name, truth in (("healthy-b", set()), ("loc-outer", {"outer"})):
+        _, x = read_signal(out / f"{name}.h5", channel)
+        np.save(tmp_path / f"{name}.npy", x)
+        assert set(diagnose(tmp_path / f"{name}.npy", **kw)["present"]) == truth, name
 
 
 @pytest.mark.slow

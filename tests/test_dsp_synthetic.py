@@ -140,6 +140,30 @@ def test_fault_impact_ranks_the_shared_component_first(rng):
     assert r.values[0] > 0.85
 
 
+def test_a_spectrum_on_another_records_grid(rng):
+    """``grid_n``: a record's spectrum evaluated at another length's frequencies (a
+    reference 0.5 % shorter beside its record) is the record's own transform sampled
+    there: on its own length the FFT's to 1e-9; a tone between the two grids' bins stands
+    at the longer grid's bin, at its amplitude within the window's scalloping (1.5 % at
+    a third of a bin; on the shorter record's own grid its index is 10 off at 1 kHz)."""
+    n = 40_000
+    t = np.arange(n) / FS
+    tone = 1000.0 + 0.3 * FS / n        # 0.3 of a bin of the long grid off its line
+    x = np.sin(2 * np.pi * tone * t) + 0.01 * rng.standard_normal(n)
+    f, a, _ = amplitude_spectrum(x, fs=FS)
+    _, same, _ = amplitude_spectrum(x, fs=FS, grid_n=n)
+    assert np.allclose(same, a, rtol=0, atol=1e-9 * a.max())
+    short = x[: n - 200]
+    fg, ag, _ = amplitude_spectrum(short, fs=FS, grid_n=n)
+    fo, ao, _ = amplitude_spectrum(short, fs=FS)
+    assert fg.shape == f.shape and np.array_equal(fg, f)
+    assert np.argmax(ag) == np.argmax(a)
+    assert abs(ag.max() / a.max() - 1) < 0.02
+    assert abs(np.argmax(ao) - np.argmax(a)) >= 2      # why a bin-by-bin reading needs it
+    with pytest.raises(ValueError, match="grid_n = 2 must be a whole number"):
+        amplitude_spectrum(x, fs=FS, grid_n=2)
+
+
 def test_bad_input_is_a_clear_error(rng):
     x = rng.standard_normal(1000)
     bad = x.copy()
