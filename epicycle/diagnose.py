@@ -501,7 +501,8 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
     res = benchmark(meas.signal, fs=fs, lp=True, reference=ref, **steps)
     kw = dict(tolerance=tolerance, threshold_db=threshold_db, line_db=line_db,
               reference=ref_spec)
-    matched_out = order_out = None
+    matched_out = order_out = member_out = None
+    members = {}
     if families:
         ranking = assess_families(res.frequencies, res.squared_spectrum, families, raw=raw,
                                   **kw)
@@ -514,6 +515,11 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
             matched_out = _matched(ranking, families, raw, gear_sc, freqs["f_c"], fs,
                                    meas.signal.size, meas.channel, calibration_channel,
                                    frame, progress)
+        if matched and raw is not None:
+            member_out, members = _matched_members(ranking, families, raw, gear_sc,
+                                                   freqs["f_c"], fs, meas.signal.size,
+                                                   meas.channel, calibration_channel, frame,
+                                                   progress)
     else:
         ranking = assess_faults(res.frequencies, res.squared_spectrum, faults, **kw)
     band = steps["band"]
@@ -530,17 +536,19 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
         "detection_threshold_db": threshold_db, "line_threshold_db": line_db,
         "tolerance": tolerance, "characteristic_hz": characteristic,
         "ranking": _ranking(ranking, specs, families, line,
-                            res.frequencies[1] - res.frequencies[0]),
+                            res.frequencies[1] - res.frequencies[0], members),
         "timings_s": {k: round(v, 3) for k, v in res.timings.items()},
     }
     if matched_out is not None:
         out["matched"] = matched_out
     if order_out:
         out["matched_order"] = order_out
+    if member_out:
+        out["member_test"] = member_out
     out["present"] = list(dict.fromkeys(r["fault"] for r in out["ranking"] if r["present"]))
     if severity:
         _severities(out, ranking, families, res, raw, steps, gear_sc, freqs["f_c"], fs,
-                    meas.signal.size, sev_channel, progress)
+                    meas.signal.size, sev_channel, progress, members)
     if figures:
         from epicycle.dsp.plots import plot_envelope_spectrum, plot_pipeline
         folder = Path(figures)
@@ -586,7 +594,7 @@ def _weak(a, families) -> bool:
 
 
 def _template_test(sc, fam, kind, p_rec, p_ref, noise, levels, *, fs, n, f_c, channel,
-                   progress):
+                   progress, size=None):
     """``(template, z, bins)``: the simulator's template of ``kind`` in ``fam``
     (:func:`epicycle.severity.template`, cached) against the record's power ``p_rec``
     less its reference's ``p_ref`` (:func:`epicycle.dsp.linepower.matched_power_test`
@@ -594,7 +602,8 @@ def _template_test(sc, fam, kind, p_rec, p_ref, noise, levels, *, fs, n, f_c, ch
     (the kind's or the scenario's rule, a spectrum of another length)."""
     from epicycle.dsp.linepower import matched_power_test
     from epicycle.severity import template
-    t = template(sc, fam, kind, fs=fs, n=n, f_c=f_c, channel=channel, progress=progress)
+    t = template(sc, fam, kind, fs=fs, n=n, f_c=f_c, channel=channel, progress=progress,
+                 size=size)
     if t[0].shape != p_rec.shape:
         raise ValueError(f"the template run's spectrum has {t[0].size} bins, the record's "
                          f"{p_rec.size}")
@@ -836,12 +845,132 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
     return out
 
 
-def _severities(out, ranking, families, res, raw, steps, sc, f_c, fs, n, channel, progress):
+MEMBER_NEAR = 0.8
+"""The member test (:func:`_matched_members`) also tries at every other size of their
+kind's calibration grid the members whose statistic at the kind's middle size is this
+fraction of the best one's or more (those the middle size cannot tell from it): a
+distributed fault's line pattern changes with its size (the contact's non-linearity),
+so a template of the wrong size can favour a neighbouring order (an inner waviness of
+order 14 and 4 um on the IAS at 0 dB read against templates of 8 um: 818 for order 14,
+936-938 for 15-17, 821 for 18; at 4 um, 14 first; docs/results.md item 21) ..."""
+MEMBER_REFINE = 6
+"""... at most this many of them, the best first."""
+
+
+def _matched_members(ranking, families, raw, sc, f_c, fs, n, record_channel, given, frame,
+                     progress):
+    """Which of a present family's members the record holds, by the model-matched test
+    (``--matched``): a family's line positions can be those of several kinds or orders
+    (:attr:`epicycle.lines.DiagnosisFamily.members`: an inner-race spall and inner
+    waviness at every order, the inner race being fixed in the carrier; odd ball
+    waviness at each odd order; an eccentric planet and a cracked planet tooth), which no
+    line test tells apart.  Each member is simulated at the record's operating point at
+    its kind's middle size (:func:`epicycle.severity.template`, cached) and tested
+    against the record less its reference
+    (:func:`epicycle.dsp.linepower.matched_power_test`); the :data:`MEMBER_REFINE` best
+    are also tried at every other size of their kind's grid (the severity's own
+    calibration runs).  A family the model-matched stage found (:func:`_matched`, whose
+    templates are of its kinds at the family's own values: no order) is weighed so
+    too.  The best test, passing the normal quantile of
+    :data:`MATCHED_P` over the number of tests and explaining the record's strongest
+    changes (:func:`~epicycle.dsp.linepower.explained_changes`), names the entry's kind,
+    order and location; otherwise, or where a kind could not be simulated at all, the
+    family stays undecided (its ``kinds`` listed).  Returns ``(tested, chosen)``: what
+    was tested per family (the output's ``member_test``) and ``{family: (kind, order,
+    location, values)}`` for those decided."""
+    from dataclasses import replace
+
+    from scipy.stats import norm
+
+    from epicycle.dsp.linepower import EXPLAINED, explained_changes
+    from epicycle.model import features
+    from epicycle.severity import calibration_channel
+    shared = [a for a in ranking if a.present and a.fault in families
+              and len(families[a.fault].members) > 1]
+    if not shared:
+        return {}, {}
+    try:
+        channel = calibration_channel(sc.data, record_channel, given, frame)
+    except ValueError as exc:
+        return {a.fault: {"reason": f"not run: {exc}"} for a in shared}, {}
+    p_rec, p_ref, noise, levels = _powers(raw)
+    out, chosen = {}, {}
+    for a in shared:
+        fam = families[a.fault]
+        tests, left, spectra = [], [], {}
+
+        def run(i, size=None, fam=fam, tests=tests, left=left, spectra=spectra):
+            kind, order, where, values = fam.members[i]
+            try:
+                t, z, _ = _template_test(sc, replace(fam, values=dict(values)), kind, p_rec,
+                                         p_ref, noise, levels, fs=fs, n=n, f_c=f_c,
+                                         channel=channel, progress=progress, size=size)
+            except ValueError as exc:
+                left.append({"kind": kind, "order": order, "size": size, "reason": str(exc)})
+                return
+            tests.append({"kind": kind, "order": order, "fault": where,
+                          "template": {t[3]: t[2]}, "z": round(z, 3), "member": i})
+            spectra[(i, t[2])] = t
+
+        for i in range(len(fam.members)):
+            run(i)
+        first = sorted(tests, key=lambda t: t["z"], reverse=True)
+        near = [t for t in first if first[0]["z"] > 0 and t["z"] >= MEMBER_NEAR * first[0]["z"]]
+        for tt in near[:MEMBER_REFINE]:
+            kind = tt["kind"]
+            spec = features.get(kind).severity_spec(sc.data)
+            for size in spec.grid:
+                if (tt["member"], float(size)) not in spectra:
+                    run(tt["member"], float(size))
+        entry = {"tests": sorted(tests, key=lambda t: t["z"], reverse=True)}
+        if left:
+            entry["left_out"] = left
+        out[a.fault] = entry
+        untested = sorted({m[0] for m in fam.members} - {t["kind"] for t in tests})
+        if untested:
+            entry["chosen"] = None
+            entry["reason"] = f"undecided: {', '.join(untested)} could not be simulated"
+            continue
+        thr = float(norm.isf(MATCHED_P / len(tests)))
+        entry["threshold"] = round(thr, 3)
+        best = entry["tests"][0]
+        if best["z"] <= thr:
+            entry["chosen"] = None
+            entry["reason"] = f"undecided: no member's simulation reads above {thr:.2f}"
+            continue
+        t = spectra[(best["member"], next(iter(best["template"].values())))]
+        share, _ = explained_changes(p_rec, p_ref, t[0], t[1], noise=noise, levels=levels)
+        if share is not None and share < EXPLAINED:
+            entry["chosen"] = None
+            entry["reason"] = (f"undecided: the best, {best['kind']}, puts power at "
+                               f"{share:.0%} of the record's strongest changes")
+            continue
+        kind, order, where, values = fam.members[best["member"]]
+        entry["chosen"] = {k: best[k] for k in ("kind", "order", "fault", "template", "z")}
+        chosen[a.fault] = (kind, order, where, values)
+        other = next((x for x in entry["tests"][1:] if (x["kind"], x["order"])
+                      != (kind, order)), None)
+        what = kind + (f" of order {order}" if order is not None else "")
+        a.reason = (f"{a.reason}; by the model-matched member test {what} "
+                    f"({', '.join(f'{k} {v:g}' for k, v in best['template'].items())}): "
+                    f"z = {best['z']:.1f} of {len(tests)} tests above {thr:.2f}"
+                    + (f", next {other['kind']}"
+                       + (f" of order {other['order']}" if other["order"] is not None else "")
+                       + f" {other['z']:.1f}" if other else ""))
+    return out, chosen
+
+
+def _severities(out, ranking, families, res, raw, steps, sc, f_c, fs, n, channel, progress,
+                members=None):
     """Add ``severity`` to every present entry of ``out["ranking"]`` with a kind
     (:func:`epicycle.severity.estimate`): the record's line power at its confirming lines
     against calibration runs read through the same pipeline (the linear-prediction
     filter the diagnosis fitted, the same steps), in the spectrum the entry was found in
-    (an entry of the raw spectrum: the amplitude spectrum of the signal itself)."""
+    (an entry of the raw spectrum: the amplitude spectrum of the signal itself); of a
+    family the member test decided (``members``, :func:`_matched_members`), the member's
+    kind at its values (its order)."""
+    from dataclasses import replace
+
     from epicycle.dsp.envelope import amplitude_spectrum
     from epicycle.dsp.linepower import line_power
     from epicycle.severity import estimate
@@ -862,9 +991,13 @@ def _severities(out, ranking, families, res, raw, steps, sc, f_c, fs, n, channel
         if not row["present"] or fam is None or not fam.kinds:
             continue
         a = by_name[row["family"]]
+        kind = None
+        if members and row["family"] in members:
+            kind, _, _, values = members[row["family"]]
+            fam = replace(fam, values=dict(values))
         if a.spectrum == "matched":
             row["severity"] = _matched_severity(a, fam, raw, sc, f_c, fs, n, channel,
-                                                progress)
+                                                progress, kind)
             continue
         rec = [b.peak_hz for b in a.confirming]
         nominal = [b.centre_hz for b in a.confirming]
@@ -877,21 +1010,22 @@ def _severities(out, ranking, families, res, raw, steps, sc, f_c, fs, n, channel
             return line_power(*spectrum(x), nominal)
 
         row["severity"] = estimate(sc, fam, signal_power=power, signal_variance=var,
-                                   n_lines=n_lines, feature=feature,
-                                   fs=fs, n=n, f_c=f_c, channel=channel, progress=progress)
+                                   n_lines=n_lines, feature=feature, fs=fs, n=n, f_c=f_c,
+                                   channel=channel, progress=progress, kind=kind)
 
 
-def _matched_severity(a, fam, raw, sc, f_c, fs, n, channel, progress):
+def _matched_severity(a, fam, raw, sc, f_c, fs, n, channel, progress, kind=None):
     """The severity of a fault the model-matched stage found (it has no confirming lines
     to read): the record's change over its reference relative to the template's
     (:func:`epicycle.dsp.linepower.matched_scale`, on the bins and with the weights of the
     test that found it), against the same scale of each calibration run
     (:func:`epicycle.severity.estimate`, ``feature_name="template_scale"``): 1 at the
-    template's size, 0 for the healthy run, between for the grid's other sizes."""
+    template's size, 0 for the healthy run, between for the grid's other sizes.  ``kind``
+    (default the matched test's): the kind to size, ``fam`` at its values."""
     from epicycle.dsp.envelope import amplitude_spectrum
     from epicycle.dsp.linepower import matched_scale
     from epicycle.severity import estimate, template
-    kind = a.detail["kind"]
+    kind = kind or a.detail["kind"]
     p_rec, p_ref, noise, levels = _powers(raw)
     change, healthy, _, _ = template(sc, fam, kind, fs=fs, n=n, f_c=f_c, channel=channel,
                                      progress=progress)
@@ -1262,14 +1396,16 @@ def _order(f, amplitude, base_specs, fam, reference, cache, kw, df, present_bins
     return a, joint, beaten
 
 
-def _ranking(ranking, specs, families, line, df) -> list:
+def _ranking(ranking, specs, families, line, df, members=None) -> list:
     """The JSON ranking: one entry per family, each naming where the fault is
     (``fault``), its registry kind (``kind``; ``kinds`` when several kinds make the same
     lines; ``alternatives``: other locations whose kinds make the same lines) and, for a
     kind searched over orders, its ``order``: of one kind's orders only the best is kept
     (present first, then the score), the order estimate, with how many orders were
-    searched (``orders_searched``); ``df`` the spectrum's bin width (Hz).  Present
-    families first, then by score."""
+    searched (``orders_searched``); ``df`` the spectrum's bin width (Hz).  ``members``:
+    the families the member test decided (:func:`_matched_members`), whose entry names
+    the member's kind, order and location alone.  Present families first, then by
+    score."""
     rows = []
     for r in ranking:
         fam = families.get(r.fault)
@@ -1291,6 +1427,13 @@ def _ranking(ranking, specs, families, line, df) -> list:
             row["order"] = fam.order
         elif fam and fam.orders:
             row["orders"] = list(fam.orders)
+        if members and r.fault in members:
+            kind, order, where, _ = members[r.fault]
+            row.update(kind=kind, fault=where)
+            for k in ("kinds", "alternatives", "orders"):
+                row.pop(k, None)
+            if order is not None:
+                row["order"] = order
         rows.append(row)
     def is_searched(row):
         fam = families.get(row["family"])

@@ -589,6 +589,14 @@ class DiagnosisFamily:
     """A kind of it makes impacts (the inner race's family holds the inner spall beside
     the inner waviness): present on the envelope, it keeps the raw spectrum's claims out
     (:func:`epicycle.diagnose.assess_families`)."""
+    members: tuple = field(default=(), compare=False)
+    """``((kind, order, location, values), ...)``: every candidate of the registry whose
+    lines are this family's, in the order they were derived (an inner spall and inner
+    waviness at each order; odd ball waviness at each odd order; an eccentric planet
+    and a cracked planet tooth): what positions cannot tell apart, which the
+    model-matched member test (:func:`epicycle.diagnose._matched_members`) weighs by
+    each one's simulation.  ``values`` are the scenario values the candidate was derived
+    at (as :attr:`values`)."""
 
     @property
     def name(self) -> str:
@@ -820,7 +828,9 @@ def _diagnosis_families(fr, n_planets, n_balls, frame, harmonics, sensor_width,
                                               orders_[0] if len(orders_) == 1 else None,
                                               orders_, alt, old.lines_hz,
                                               old.impulsive and _impulsive(sig), old.values,
-                                              old.impacts or _impulsive(sig))
+                                              old.impacts or _impulsive(sig),
+                                              old.members + ((kname, order, fault,
+                                                              dict(values)),))
             else:
                 cat = catalogue(fr, n_balls, [(name, sig)], frame=frame, sensor_width=sensor_width,
                                 healthy=False,
@@ -829,7 +839,8 @@ def _diagnosis_families(fr, n_planets, n_balls, frame, harmonics, sensor_width,
                 merged[key] = DiagnosisFamily(spec, fault, (kname,), order,
                                               (order,) if order is not None else (), (),
                                               tuple(ln.frequency for ln in cat.family(name)),
-                                              _impulsive(sig), dict(values), _impulsive(sig))
+                                              _impulsive(sig), dict(values), _impulsive(sig),
+                                              ((kname, order, fault, dict(values)),))
     out = list(merged.values())
     out.append(DiagnosisFamily(FaultSpec("mesh", fr["f_mesh"], fr["bpfi_c"], 2, 2, extra=fixed,
                                          reference=True, slip=False), None, ()))

@@ -274,11 +274,12 @@ def estimate(sc, family, *, signal_power: float, signal_variance: float, n_lines
 
 
 def template(sc, family, kind: str, *, fs: float, n: int, f_c: float, channel: str,
-             progress: bool = True):
+             progress: bool = True, size: float | None = None):
     """``(change, healthy, size, key)``: what the kind ``kind`` of ``family`` is predicted to
     add to the raw power spectrum of the record's channel (the calibration run at the
-    middle value ``size`` of the kind's :class:`SeveritySpec` grid, less the healthy
-    run; both cached like the severity's), and the healthy run's power spectrum: the
+    middle value ``size`` of the kind's :class:`SeveritySpec` grid, or at ``size``, one
+    of the grid's values, less the healthy run; both cached like the severity's, the
+    same runs as its calibration curve), and the healthy run's power spectrum: the
     template of :func:`epicycle.dsp.linepower.matched_power_test`.  A ValueError naming
     the rule where the kind declares no severity or the scenario's rules refuse the run
     (a kind the scenario's variant does not carry)."""
@@ -288,7 +289,13 @@ def template(sc, family, kind: str, *, fs: float, n: int, f_c: float, channel: s
     spec = k.severity_spec(sc.data)
     if spec is None:
         raise ValueError(f"fault kind {kind!r} declares no severity (FeatureKind.severity)")
-    size = float(spec.grid[len(spec.grid) // 2])
+    if size is None:
+        size = float(spec.grid[len(spec.grid) // 2])
+    elif not any(abs(float(size) - g) <= 1e-12 * abs(g) for g in spec.grid):
+        raise ValueError(f"size = {size!r} is not on fault kind {kind!r}'s calibration grid "
+                         f"{tuple(spec.grid)} ({spec.key})")
+    else:
+        size = float(size)
     fault = scn.from_dict(calibration_data(sc, calibration_table(k, spec, dict(family.values),
                                                                  size),
                                            fs=fs, n=n, f_c=f_c), "template run")
@@ -305,12 +312,13 @@ def template(sc, family, kind: str, *, fs: float, n: int, f_c: float, channel: s
     return spectra[0] - spectra[1], spectra[1], size, spec.key
 
 
-@functools.lru_cache(maxsize=64)
+@functools.lru_cache(maxsize=160)
 def _power(path: str, mtime_ns: int, channel: str, fs: float):
     """The raw power spectrum of one cached run's channel, kept in the process (a detection
     sweep reads the same templates for every trial of a record: 0.33 s each time before;
-    64 of them, 0.64 MB each for an 8 s record at 20 kHz: a record's templates of the
-    tooth faults, the spalls and the orders the order test tries);
+    160 of them, 0.64 MB each for an 8 s record at 20 kHz, 100 MB: a record's templates
+    of the tooth faults, the spalls, the orders the order test tries and the inner
+    race's 30 members with up to 6 of them at 5 more sizes, the member test's);
     keyed by the file's modification time too, so a rewritten run is read again."""
     from epicycle.dsp.envelope import amplitude_spectrum
     from epicycle.simulation.output import read_signal as read_result

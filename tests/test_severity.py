@@ -718,3 +718,90 @@ def test_the_order_of_a_present_waviness_is_the_best_template_s(monkeypatch, rng
     assert entry["chosen"] is None and list(present) == [22]
     entry, present = run([(strong, 60.0), (lattice, 3.0)])
     assert entry["chosen"] is None and "refused" in entry and list(present) == [22]
+
+
+def test_the_member_of_a_shared_family_is_the_best_template_s(monkeypatch, rng):
+    """The model-matched member test (:func:`epicycle.diagnose._matched_members`) on
+    synthetic spectra with the simulator's templates replaced by known ones, for the
+    inner race's family (an inner spall and inner waviness at each order: the race is
+    fixed in the carrier, so their lines coincide).  The record gains at the bins of
+    order 14's template at 4 um; at the kind's middle size (8 um) order 14's template
+    also puts power where the record gains none, and order 16's covers three quarters
+    of the record's gains, so 16 reads best there, 14 within :data:`MEMBER_NEAR` of it:
+    tried at every size, 14 at 4 um is chosen and the entry names ``inner_waviness``,
+    its order and no ``kinds``.  A record gaining at the spall's template names the
+    spall; one with no gain, or a family with a kind whose runs all fail, stays
+    undecided and keeps both kinds."""
+    from epicycle import diagnose as dg
+    from epicycle.dsp.bands import FaultAssessment
+    from epicycle.lines import diagnosis_families
+    from epicycle.simulation import scenario as scn
+    sc = scn.load(ROOT / "scenarios" / "default.toml")
+    freqs = dict(sc.frequencies)
+    families = {f.name: f for f in diagnosis_families(
+        freqs, sc.data["model"]["planets"], sc.geometry.n_balls, frame="carrier")}
+    inner = next(f for f in families.values() if f.fault == "inner")
+    assert {m[0] for m in inner.members} == {"inner_spall", "inner_waviness"}
+    assert sorted(m[1] for m in inner.members if m[1] is not None) == list(range(2, 31))
+    n_bins, fs = 40001, 10000.0
+    lattice = np.arange(3000, 3000 + 40 * 211, 211)
+    beside = np.arange(20011, 20011 + 40 * 97, 97)
+    spall = np.arange(31000, 31000 + 30 * 61, 61)
+    failing = set()
+
+    def changes(kind, order, size):
+        if kind == "inner_spall":
+            return [(spall, 20.0)]
+        if order == 14:   # more lines at the larger sizes, fewer at the smaller
+            return ([(lattice, 20.0)] + ([(beside, 20.0)] if size > 5e-6 else []) if size > 3e-6
+                    else [(lattice[:35], 20.0)])
+        if order == 16:
+            return [(lattice[:30], 20.0)]
+        return []
+
+    def template(sc_, fam, kind, *, size=None, **kw):
+        if kind in failing:
+            raise ValueError(f"fault kind {kind!r}: the scenario's rules refuse it")
+        from epicycle.model import features
+        spec = features.get(kind).severity_spec(sc_.data)
+        size = float(spec.grid[len(spec.grid) // 2]) if size is None else size
+        c = np.zeros(n_bins)
+        for bins, g in changes(kind, fam.values.get("order") and int(fam.values["order"]),
+                               size):
+            c[bins] = g
+        return c, np.zeros(n_bins), size, spec.key
+    monkeypatch.setattr(sev, "template", template)
+
+    def run(gains):
+        rec, ref = rng.exponential(size=n_bins), rng.exponential(size=n_bins)
+        for bins, g in gains:
+            rec[bins] += g
+        r = [FaultAssessment(inner.name, 20.0, 1.0, True, True, "its lines stand")]
+        tested, chosen = dg._matched_members(r, families, (np.sqrt(rec), np.sqrt(ref)), sc,
+                                             freqs["f_c"], fs, 80000, "carrier_speed", None,
+                                             "carrier", False)
+        rows = dg._ranking(r, {f.name: f.spec for f in families.values()}, families,
+                           lambda b: {}, fs / 80000, chosen)
+        return tested[inner.name], chosen, r[0], rows[0]
+    entry, chosen, a, row = run([(lattice, 15.0)])
+    first = {(t["kind"], t["order"]): t["z"] for t in entry["tests"]
+             if t["template"] == {"amp": 8e-06}}
+    assert first[("inner_waviness", 16)] > first[("inner_waviness", 14)] \
+        >= dg.MEMBER_NEAR * first[("inner_waviness", 16)]
+    assert entry["chosen"]["kind"] == "inner_waviness" and entry["chosen"]["order"] == 14
+    assert entry["chosen"]["template"] == {"amp": 4e-06}
+    assert chosen[inner.name][:3] == ("inner_waviness", 14, "inner")
+    assert row["kind"] == "inner_waviness" and row["order"] == 14 and "kinds" not in row
+    assert "member test inner_waviness of order 14" in a.reason
+    # 30 members at the middle size, then 14 and 16 at the five other sizes
+    assert len(entry["tests"]) == 30 + 2 * 5
+    entry, chosen, _, row = run([(spall, 15.0)])
+    assert entry["chosen"]["kind"] == "inner_spall" and row["kind"] == "inner_spall"
+    assert "order" not in row
+    entry, chosen, _, row = run([])
+    assert entry["chosen"] is None and not chosen and "undecided" in entry["reason"]
+    assert row["kinds"] == ["inner_spall", "inner_waviness"]
+    failing.add("inner_waviness")
+    entry, chosen, _, row = run([(lattice, 15.0)])
+    assert entry["chosen"] is None and "inner_waviness could not be simulated" in entry["reason"]
+    assert len(entry["left_out"]) == 29 and "kinds" in row
