@@ -102,12 +102,21 @@ def calibration_table(kind, spec, values: dict, size: float) -> dict:
     return table
 
 
-def calibration_data(sc, table: dict | None, *, fs: float, n: int, f_c: float) -> dict:
+def calibration_data(sc, table: dict | None, *, fs: float, n: int, f_c: float,
+                     carry: tuple = ()) -> dict:
     """The scenario sections of one calibration run: the gearbox ``sc`` at carrier speed
     ``f_c`` (Hz; the outer race's speed scaled to it), recording ``n`` samples at ``fs``
-    noise-free, with the one fault ``table`` (or none)."""
+    noise-free, with the one fault ``table`` (or none).  ``carry``: kinds the run's
+    variant compiles in beside the scenario's ``[model] kinds`` (an ``all-faults``
+    variant that lists its kinds), so that a kind the record's gearbox file does not
+    compile is calibrated, and its healthy run taken, on one variant that carries it
+    (the eccentric planet beside the detection sweep's kinds: a member the diagnosis
+    weighs, docs/results.md item 21)."""
     data = copy.deepcopy(sc.data)
     data.pop("base", None)
+    model = data.get("model", {})
+    if carry and model.get("variant") == "all-faults" and "kinds" in model:
+        model["kinds"] = list(model["kinds"]) + [k for k in carry if k not in model["kinds"]]
     f_sc = sc.frequencies["f_c"]
     op = data["operating"]
     op["outer_race_speed"] = float(op["outer_race_speed"]) * f_c / f_sc
@@ -155,7 +164,7 @@ def _grid(kind, spec, sc, values, fs, n, f_c):
     ok, refused = [], []
     for s in spec.grid:
         data = calibration_data(sc, calibration_table(kind, spec, values, s), fs=fs, n=n,
-                                f_c=f_c)
+                                f_c=f_c, carry=(kind.name,))
         try:
             ok.append((s, scn.from_dict(data, "severity calibration")))
         except ValueError as exc:
@@ -214,8 +223,8 @@ def estimate(sc, family, *, signal_power: float, signal_variance: float, n_lines
                 f"calibration value of {spec.key}: " + "; ".join(r for _, r in refused)}
     from epicycle.simulation import scenario as scn
     from epicycle.simulation.output import read_signal as read_result
-    healthy = scn.from_dict(calibration_data(sc, None, fs=fs, n=n, f_c=f_c),
-                            "severity calibration")
+    healthy = scn.from_dict(calibration_data(sc, None, fs=fs, n=n, f_c=f_c,
+                                             carry=(kind.name,)), "severity calibration")
     runs = [(0.0, healthy)] + grid
     curve = []
     bar = _bar(len(runs), f"severity {family.name}", progress)
@@ -298,8 +307,10 @@ def template(sc, family, kind: str, *, fs: float, n: int, f_c: float, channel: s
         size = float(size)
     fault = scn.from_dict(calibration_data(sc, calibration_table(k, spec, dict(family.values),
                                                                  size),
-                                           fs=fs, n=n, f_c=f_c), "template run")
-    healthy = scn.from_dict(calibration_data(sc, None, fs=fs, n=n, f_c=f_c), "template run")
+                                           fs=fs, n=n, f_c=f_c, carry=(kind,)),
+                          "template run")
+    healthy = scn.from_dict(calibration_data(sc, None, fs=fs, n=n, f_c=f_c, carry=(kind,)),
+                            "template run")
     bar = _bar(2, f"template {family.name} ({kind})", progress)
     spectra = []
     try:

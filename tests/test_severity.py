@@ -568,6 +568,17 @@ def test_a_planet_crack_no_line_test_finds_is_found_by_the_model_matched_test(
     # below the planet's; only the best test is claimed)
     assert z["sun_tooth_crack"] < m["threshold"]
     assert z["ring_tooth_crack"] < z["planet_eccentricity"] / 2, z
+    # the planet's family holds the eccentric planet too: the member test weighs both
+    # (the eccentricity on a variant that carries it: the gearbox file does not) and
+    # names the crack, on the planet's tooth, alone
+    row = next(e for e in r["ranking"] if e["family"] == "planet_eccentricity")
+    t = r["member_test"]["planet_eccentricity"]
+    assert row["kind"] == "tooth_crack" and row["fault"] == "planet_tooth", t
+    assert "alternatives" not in row and "kinds" not in row
+    z_m = {}
+    for x in t["tests"]:
+        z_m[x["kind"]] = max(z_m.get(x["kind"], -np.inf), x["z"])
+    assert z_m["tooth_crack"] > t["threshold"] > z_m["gear_eccentricity"]
     assert [e["family"] for e in r["ranking"] if e["present"]] == ["planet_eccentricity"]
     row = next(e for e in r["ranking"] if e["present"])
     assert (row["family"], row["spectrum"], row["kind"]) == \
@@ -805,3 +816,29 @@ def test_the_member_of_a_shared_family_is_the_best_template_s(monkeypatch, rng):
     entry, chosen, _, row = run([(lattice, 15.0)])
     assert entry["chosen"] is None and "inner_waviness could not be simulated" in entry["reason"]
     assert len(entry["left_out"]) == 29 and "kinds" in row
+
+
+def test_a_calibration_run_carries_the_kind_it_simulates():
+    """``severity.calibration_data(carry=)``: a kind the gearbox file's ``all-faults``
+    variant does not list (the eccentric planet beside the detection sweep's kinds) is
+    compiled into the run's variant, for its fault run and its healthy run alike, so
+    that the scenario's rules take it; a kind already listed changes nothing (the same
+    cached runs)."""
+    from epicycle.model import features
+    from epicycle.simulation import scenario as scn
+    sc = scn.load(ROOT / "scenarios" / "detection_base.toml")
+    kinds = sc.data["model"]["kinds"]
+    assert "gear_eccentricity" not in kinds
+    k = features.get("gear_eccentricity")
+    spec = k.severity_spec(sc.data)
+    table = sev.calibration_table(k, spec, {"gear": "planet"}, spec.grid[0])
+    f_c = sc.frequencies["f_c"]
+    with pytest.raises(ValueError, match="must be among model.kinds"):
+        scn.from_dict(sev.calibration_data(sc, table, fs=20000.0, n=4000, f_c=f_c), "run")
+    for t in (table, None):
+        d = sev.calibration_data(sc, t, fs=20000.0, n=4000, f_c=f_c,
+                                 carry=("gear_eccentricity",))
+        assert d["model"]["kinds"] == list(kinds) + ["gear_eccentricity"]
+        scn.from_dict(d, "run")
+    assert sev.calibration_data(sc, None, fs=2e4, n=4000, f_c=f_c, carry=("tooth_crack",)) \
+        == sev.calibration_data(sc, None, fs=2e4, n=4000, f_c=f_c)
