@@ -594,7 +594,7 @@ def _weak(a, families) -> bool:
 
 
 def _template_test(sc, fam, kind, p_rec, p_ref, noise, levels, *, fs, n, f_c, channel,
-                   progress, size=None):
+                   progress, size=None, carry=False):
     """``(template, z, bins)``: the simulator's template of ``kind`` in ``fam``
     (:func:`epicycle.severity.template`, cached) against the record's power ``p_rec``
     less its reference's ``p_ref`` (:func:`epicycle.dsp.linepower.matched_power_test`
@@ -603,7 +603,7 @@ def _template_test(sc, fam, kind, p_rec, p_ref, noise, levels, *, fs, n, f_c, ch
     from epicycle.dsp.linepower import matched_power_test
     from epicycle.severity import template
     t = template(sc, fam, kind, fs=fs, n=n, f_c=f_c, channel=channel, progress=progress,
-                 size=size)
+                 size=size, carry=carry)
     if t[0].shape != p_rec.shape:
         raise ValueError(f"the template run's spectrum has {t[0].size} bins, the record's "
                          f"{p_rec.size}")
@@ -869,9 +869,13 @@ def _matched_members(ranking, families, raw, sc, f_c, fs, n, record_channel, giv
     against the record less its reference
     (:func:`epicycle.dsp.linepower.matched_power_test`); the :data:`MEMBER_REFINE` best
     are also tried at every other size of their kind's grid (the severity's own
-    calibration runs).  A family the model-matched stage found (:func:`_matched`, whose
-    templates are of its kinds at the family's own values: no order) is weighed so
-    too.  The best test, passing the normal quantile of
+    calibration runs), a kind the gearbox file's variant does not compile on the variant
+    that carries it too (``carry``: the eccentric planet beside the detection sweep's
+    kinds; the model-matched stage itself keeps to the file's variant, where the
+    eccentric planet's template read z = 5.5 on a held-out healthy twin, a false alarm
+    in 2 of 20 trials when it was tested there).  A family the model-matched stage
+    found (:func:`_matched`, whose templates are of its kinds at the family's own
+    values: no order) is weighed so too.  The best test, passing the normal quantile of
     :data:`MATCHED_P` over the number of tests and explaining the record's strongest
     changes (:func:`~epicycle.dsp.linepower.explained_changes`), names the entry's kind,
     order and location; otherwise, or where a kind could not be simulated at all, the
@@ -904,7 +908,8 @@ def _matched_members(ranking, families, raw, sc, f_c, fs, n, record_channel, giv
             try:
                 t, z, _ = _template_test(sc, replace(fam, values=dict(values)), kind, p_rec,
                                          p_ref, noise, levels, fs=fs, n=n, f_c=f_c,
-                                         channel=channel, progress=progress, size=size)
+                                         channel=channel, progress=progress, size=size,
+                                         carry=True)
             except ValueError as exc:
                 left.append({"kind": kind, "order": order, "size": size, "reason": str(exc)})
                 return

@@ -283,7 +283,7 @@ def estimate(sc, family, *, signal_power: float, signal_variance: float, n_lines
 
 
 def template(sc, family, kind: str, *, fs: float, n: int, f_c: float, channel: str,
-             progress: bool = True, size: float | None = None):
+             progress: bool = True, size: float | None = None, carry: bool = False):
     """``(change, healthy, size, key)``: what the kind ``kind`` of ``family`` is predicted to
     add to the raw power spectrum of the record's channel (the calibration run at the
     middle value ``size`` of the kind's :class:`SeveritySpec` grid, or at ``size``, one
@@ -291,13 +291,15 @@ def template(sc, family, kind: str, *, fs: float, n: int, f_c: float, channel: s
     same runs as its calibration curve), and the healthy run's power spectrum: the
     template of :func:`epicycle.dsp.linepower.matched_power_test`.  A ValueError naming
     the rule where the kind declares no severity or the scenario's rules refuse the run
-    (a kind the scenario's variant does not carry)."""
+    (a kind the scenario's variant does not carry, unless ``carry``: both runs then on
+    the variant that carries it too, :func:`calibration_data`)."""
     from epicycle.model import features
     from epicycle.simulation import scenario as scn
     k = features.get(kind)
     spec = k.severity_spec(sc.data)
     if spec is None:
         raise ValueError(f"fault kind {kind!r} declares no severity (FeatureKind.severity)")
+    extra = (kind,) if carry else ()
     if size is None:
         size = float(spec.grid[len(spec.grid) // 2])
     elif not any(abs(float(size) - g) <= 1e-12 * abs(g) for g in spec.grid):
@@ -307,9 +309,9 @@ def template(sc, family, kind: str, *, fs: float, n: int, f_c: float, channel: s
         size = float(size)
     fault = scn.from_dict(calibration_data(sc, calibration_table(k, spec, dict(family.values),
                                                                  size),
-                                           fs=fs, n=n, f_c=f_c, carry=(kind,)),
+                                           fs=fs, n=n, f_c=f_c, carry=extra),
                           "template run")
-    healthy = scn.from_dict(calibration_data(sc, None, fs=fs, n=n, f_c=f_c, carry=(kind,)),
+    healthy = scn.from_dict(calibration_data(sc, None, fs=fs, n=n, f_c=f_c, carry=extra),
                             "template run")
     bar = _bar(2, f"template {family.name} ({kind})", progress)
     spectra = []
