@@ -612,6 +612,19 @@ def _template_test(sc, fam, kind, p_rec, p_ref, noise, levels, *, fs, n, f_c, ch
     return t, z, k
 
 
+def _claimable(z, thr, t, p_rec, p_ref, noise, levels):
+    """``(ok, share)``: the best test's statistic ``z`` passes ``thr`` and its template
+    ``t`` (:func:`_template_test`'s) puts power at
+    :data:`~epicycle.dsp.linepower.EXPLAINED` or more of the record's strongest changes
+    over its reference (:func:`~epicycle.dsp.linepower.explained_changes`; ``share``
+    None where there are too few changes to tell, or where ``z`` does not pass)."""
+    from epicycle.dsp.linepower import EXPLAINED, explained_changes
+    if z <= thr:
+        return False, None
+    share, _ = explained_changes(p_rec, p_ref, t[0], t[1], noise=noise, levels=levels)
+    return share is None or share >= EXPLAINED, share
+
+
 ORDER_CANDIDATES = 3
 """Beside a present order, how many of its kind's best-scoring other orders the
 model-matched order test (:func:`_matched_order`) simulates."""
@@ -636,10 +649,6 @@ def _matched_order(ranking, families, raw, sc, f_c, fs, n, record_channel, given
     output's ``matched_order``), empty where no order is present."""
     from scipy.stats import norm
 
-    from epicycle.dsp.linepower import (
-        EXPLAINED,
-        explained_changes,
-    )
     from epicycle.severity import calibration_channel
     by_kind = {}
     for a in ranking:
@@ -686,15 +695,13 @@ def _matched_order(ranking, families, raw, sc, f_c, fs, n, record_channel, given
         thr = float(norm.isf(MATCHED_P / len(tests)))
         entry["threshold"] = round(thr, 3)
         best = max(tests, key=lambda t: t["z"])
-        if best["z"] <= thr:
+        ok, share = _claimable(best["z"], thr, spectra[best["family"]], p_rec, p_ref, noise,
+                               levels)
+        if not ok:
             entry["chosen"] = None
-            continue
-        t = spectra[best["family"]]
-        share, _ = explained_changes(p_rec, p_ref, t[0], t[1], noise=noise, levels=levels)
-        if share is not None and share < EXPLAINED:
-            entry["chosen"] = None
-            entry["refused"] = (f"order {best['order']} (z = {best['z']:.1f}) puts power at "
-                                f"{share:.0%} of the record's strongest changes")
+            if share is not None:
+                entry["refused"] = (f"order {best['order']} (z = {best['z']:.1f}) puts power "
+                                    f"at {share:.0%} of the record's strongest changes")
             continue
         entry["chosen"] = best["order"]
         rest = ", ".join(f"{x['order']}: {x['z']:.1f}" for x in tests if x is not best)
@@ -886,7 +893,6 @@ def _matched_members(ranking, families, raw, sc, f_c, fs, n, record_channel, giv
 
     from scipy.stats import norm
 
-    from epicycle.dsp.linepower import EXPLAINED, explained_changes
     from epicycle.model import features
     from epicycle.severity import calibration_channel
     shared = [a for a in ranking if a.present and a.fault in families
@@ -939,15 +945,14 @@ def _matched_members(ranking, families, raw, sc, f_c, fs, n, record_channel, giv
         thr = float(norm.isf(MATCHED_P / len(tests)))
         entry["threshold"] = round(thr, 3)
         best = entry["tests"][0]
-        if best["z"] <= thr:
+        ok, share = _claimable(best["z"], thr,
+                               spectra[(best["member"], next(iter(best["template"].values())))],
+                               p_rec, p_ref, noise, levels)
+        if not ok:
             entry["chosen"] = None
-            entry["reason"] = f"undecided: no member's simulation reads above {thr:.2f}"
-            continue
-        t = spectra[(best["member"], next(iter(best["template"].values())))]
-        share, _ = explained_changes(p_rec, p_ref, t[0], t[1], noise=noise, levels=levels)
-        if share is not None and share < EXPLAINED:
-            entry["chosen"] = None
-            entry["reason"] = (f"undecided: the best, {best['kind']}, puts power at "
+            entry["reason"] = (f"undecided: no member's simulation reads above {thr:.2f}"
+                               if share is None else
+                               f"undecided: the best, {best['kind']}, puts power at "
                                f"{share:.0%} of the record's strongest changes")
             continue
         kind, order, where, values = fam.members[best["member"]]
