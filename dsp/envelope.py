@@ -73,12 +73,13 @@ def amplitude_spectrum(x, *, fs: float, window: str = "hann", resolution: float 
                              f"{int(np.ceil(fs / resolution))} samples")
     w = get_window(window, n)
     d = x - x.mean(axis=-1, keepdims=True)
+    if grid_n is not None and (isinstance(grid_n, bool) or not (
+            isinstance(grid_n, (int, np.integer)) and grid_n >= 4)):
+        raise ValueError(f"grid_n = {grid_n!r} must be a whole number of samples >= 4")
     if grid_n is None or int(grid_n) == n:
         amp = np.abs(np.fft.rfft(d * w, axis=-1)) * 2.0 / np.sum(w)
         grid = n
     else:
-        if isinstance(grid_n, bool) or not (isinstance(grid_n, (int, np.integer)) and grid_n >= 4):
-            raise ValueError(f"grid_n = {grid_n!r} must be a whole number of samples >= 4")
         grid = int(grid_n)
         amp = np.abs(czt(d * w, m=grid // 2 + 1, w=np.exp(-2j * np.pi / grid), a=1.0,
                          axis=-1)) * 2.0 / np.sum(w)

@@ -162,6 +162,8 @@ def test_a_spectrum_on_another_records_grid(rng):
     assert abs(np.argmax(ao) - np.argmax(a)) >= 2      # why a bin-by-bin reading needs it
     with pytest.raises(ValueError, match="grid_n = 2 must be a whole number"):
         amplitude_spectrum(x, fs=FS, grid_n=2)
+    with pytest.raises(ValueError, match="grid_n = '40000' must be a whole number"):
+        amplitude_spectrum(x, fs=FS, grid_n="40000")
 
 
 def test_bad_input_is_a_clear_error(rng):
