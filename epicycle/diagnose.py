@@ -501,7 +501,7 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
     res = benchmark(meas.signal, fs=fs, lp=True, reference=ref, **steps)
     kw = dict(tolerance=tolerance, threshold_db=threshold_db, line_db=line_db,
               reference=ref_spec)
-    matched_out = order_out = member_out = None
+    matched_out = order_out = member_out = check_out = None
     members = {}
     if families:
         ranking = assess_families(res.frequencies, res.squared_spectrum, families, raw=raw,
@@ -510,11 +510,17 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
             order_out = _matched_order(ranking, families, raw, gear_sc, freqs["f_c"], fs,
                                        meas.signal.size, meas.channel, calibration_channel,
                                        frame, progress)
-        if matched and raw is not None and all(_weak(a, families) for a in ranking
-                                               if a.present):
+        unconfirmed = {}
+        if matched and raw is not None:
+            check_out, unconfirmed = _matched_check(ranking, families, raw, gear_sc,
+                                                    freqs["f_c"], fs, meas.signal.size,
+                                                    meas.channel, calibration_channel,
+                                                    frame, progress)
+        if matched and raw is not None and all(_weak(a, families) or a.fault in unconfirmed
+                                               for a in ranking if a.present):
             matched_out = _matched(ranking, families, raw, gear_sc, freqs["f_c"], fs,
                                    meas.signal.size, meas.channel, calibration_channel,
-                                   frame, progress)
+                                   frame, progress, own_z=unconfirmed)
         if matched and raw is not None:
             member_out, members = _matched_members(ranking, families, raw, gear_sc,
                                                    freqs["f_c"], fs, meas.signal.size,
@@ -543,6 +549,8 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
         out["matched"] = matched_out
     if order_out:
         out["matched_order"] = order_out
+    if check_out:
+        out["model_check"] = check_out
     if member_out:
         out["member_test"] = member_out
     out["present"] = list(dict.fromkeys(r["fault"] for r in out["ranking"] if r["present"]))
@@ -721,9 +729,146 @@ def _matched_order(ranking, families, raw, sc, f_c, fs, n, record_channel, given
     return out
 
 
-def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, frame, progress):
+SIZE_FLOOR = 0.5
+"""A template's test counts only where the record's change reads at least this fraction
+of the scale its kind's smallest calibrated fault would (:func:`_seen`)."""
+
+
+def _seen(tt, thr, t, sc, fam, p_rec, p_ref, noise, levels, *, fs, n, f_c, channel,
+          progress, carry=False):
+    """None where the template test ``tt`` (``{"kind", "z"}``, its template ``t`` from
+    :func:`_template_test`) sees its fault in the record, else why not: its statistic
+    must pass ``thr`` and the record's change must be as large as the kind's smallest
+    fault the model calibrates: the least-squares scale of the record's change over the
+    template (:func:`epicycle.dsp.linepower.matched_scale`, 1 for a fault of the
+    template's size) at least :data:`SIZE_FLOOR` of the scale the smallest size of the
+    kind's :class:`SeveritySpec <epicycle.model.features.SeveritySpec>` grid reads on
+    the same bins (its own calibration run, cached).  A statistic above the threshold
+    is not enough: beside a strong fault of another kind, a template whose bins share a
+    little of its power passes (an outer waviness of order 21 read z = 2.9 on a 0.3 ring
+    crack at +10 dB on a housing sensor, at a scale of 1e-4 of its 8 um template, where
+    the true faults' templates read 0.98-1.8; docs/results.md "what present means",
+    item 22)."""
+    from epicycle.dsp.linepower import matched_scale
+    from epicycle.model import features
+    from epicycle.severity import template
+    if tt["z"] <= thr:
+        return f"reads z = {tt['z']:.1f}, not above {thr:.2f}"
+    a, _, _, project = matched_scale(p_rec, p_ref, t[0], t[1], noise=noise,
+                                     one_sided=ONE_SIDED, levels=levels)
+    tt["scale"] = round(a, 4)
+    grid = features.get(tt["kind"]).severity_spec(sc.data).grid
+    small = float(min(grid))
+    if abs(small - t[2]) <= 1e-12 * abs(small):
+        floor = 1.0
+    else:
+        try:
+            ts = template(sc, fam, tt["kind"], fs=fs, n=n, f_c=f_c, channel=channel,
+                          progress=progress, size=small, carry=carry)
+        except ValueError:
+            return None            # no smaller run: the statistic alone decides
+        floor = project(ts[0] + ts[1])
+    tt["floor"] = round(SIZE_FLOOR * floor, 4)
+    if a >= SIZE_FLOOR * floor:
+        return None
+    return (f"reads z = {tt['z']:.1f} at a scale of {a:.2g} of its template, below "
+            f"{SIZE_FLOOR:g} x the {floor:.2g} of its smallest calibrated size ({small:g})")
+
+
+def _matched_check(ranking, families, raw, sc, f_c, fs, n, record_channel, given, frame,
+                   progress):
+    """The model check of what the line tests found (``--matched``): each entry present
+    by its lines and not weak evidence (:func:`_weak`) is simulated, each kind of its
+    family at the family's values and at the kind's middle size
+    (:func:`epicycle.severity.template`, cached), and tested against the record less
+    its reference (:func:`epicycle.dsp.linepower.matched_power_test`).  Where the best
+    of its kinds reads at or below the normal quantile of :data:`MATCHED_P` over the
+    number of its tests, the simulator's own version of that fault is not what the
+    record gained: the entry is *unconfirmed*, and the model-matched stage
+    (:func:`_matched`) weighs it as it weighs weak evidence: it gives way where another
+    template passes and explains the record's strongest changes, and stands otherwise.
+    Why: a tooth crack's dense comb ``k f_o^c +/- m f_c`` on a housing sensor at +10 dB
+    stands where a slipping bearing family's lines fall within their 2 % tolerance
+    (``12 f_o^c = 95.5 Hz`` read as ``6 f_b^c = 95.1 Hz``), and ball waviness of order 6,
+    a ball spall or an outer waviness were named present in place of the crack
+    (docs/results.md, "what present means", item 22).  An entry whose kinds cannot be
+    simulated is left as it is.  Returns ``(tested, unconfirmed)``: what was tested per
+    entry (the output's ``model_check``) and ``{family: best statistic}`` of the
+    unconfirmed."""
+    from scipy.stats import norm
+
+    from epicycle.severity import calibration_channel
+    strong = [a for a in ranking if a.present and a.fault in families
+              and not _weak(a, families)]
+    if not strong:
+        return {}, {}
+    try:
+        channel = calibration_channel(sc.data, record_channel, given, frame)
+    except ValueError as exc:
+        return {a.fault: {"reason": f"not run: {exc}"} for a in strong}, {}
+    p_rec, p_ref, noise, levels = _powers(raw)
+    out, unconfirmed, confirmed = {}, {}, []
+    for a in strong:
+        fam = families[a.fault]
+        tests, left, spectra = [], [], {}
+        for kind in fam.kinds:
+            try:
+                t, z, _ = _template_test(sc, fam, kind, p_rec, p_ref, noise, levels, fs=fs,
+                                         n=n, f_c=f_c, channel=channel, progress=progress)
+            except ValueError as exc:
+                left.append({"kind": kind, "reason": str(exc)})
+                continue
+            tests.append({"kind": kind, "template": {t[3]: t[2]}, "z": round(z, 3)})
+            spectra[kind] = t
+        entry = {"tests": tests}
+        if left:
+            entry["left_out"] = left
+        out[a.fault] = entry
+        if not tests:
+            entry["confirmed"] = None
+            continue
+        thr = float(norm.isf(MATCHED_P / len(tests)))
+        entry["threshold"] = round(thr, 3)
+        seen = {}
+        for tt in tests:
+            seen[tt["kind"]] = _seen(tt, thr, spectra[tt["kind"]], sc, fam, p_rec, p_ref,
+                                     noise, levels, fs=fs, n=n, f_c=f_c, channel=channel,
+                                     progress=progress)
+        ok = [tt for tt in tests if seen[tt["kind"]] is None]
+        best = max(ok or tests, key=lambda t: t["z"])
+        entry["confirmed"] = bool(ok)
+        if ok:
+            confirmed.append((a, best, thr, spectra[best["kind"]]))
+        else:
+            unconfirmed[a.fault] = best["z"]
+            a.reason = (f"{a.reason}; unconfirmed by its simulation: {best['kind']} "
+                        f"{seen[best['kind']]}")
+    # beside an entry its simulation confirms and whose template explains the record's
+    # strongest changes over its reference (_claimable), an unconfirmed one gives way:
+    # the record's change is that fault's, and the other's own fault is not seen
+    for c, best, thr, t in sorted(confirmed, key=lambda x: x[1]["z"], reverse=True):
+        ok, share = _claimable(best["z"], thr, t, p_rec, p_ref, noise, levels)
+        out[c.fault]["explains"] = None if share is None else round(share, 3)
+        if not ok:
+            continue
+        for a in strong:
+            if a.fault in unconfirmed and a.present:
+                a.present = False
+                a.reason = (f"{a.reason}, beside {c.fault}, whose simulated {best['kind']} "
+                            f"reads z = {best['z']:.1f} and explains the record's strongest "
+                            "changes: the lines are that fault's")
+                out[a.fault]["gave_way_to"] = c.fault
+                del unconfirmed[a.fault]
+        break
+    return out, unconfirmed
+
+
+def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, frame, progress,
+             own_z=None):
     """The model-matched test (``--matched``), where no family is present by its lines
-    but weak evidence (:func:`_weak`):
+    but weak evidence (:func:`_weak`) or entries the model check left unconfirmed
+    (:func:`_matched_check`; ``own_z``, their own templates' best statistics, which make
+    them give way to a claimed template as an own test that does not pass does):
     for each family whose power spreads thinly over many harmonics (``FaultSpec.comb``,
     the tooth faults), each family with a kind that makes impacts (the spalls, whose
     lines a housing sensor can lose in the mesh's: docs/results.md, "what present
@@ -734,7 +879,8 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
     and length, at the middle of the kind's calibration grid, cached) against the record
     less its reference (:func:`epicycle.dsp.linepower.matched_power_test`).  Claimed:
     the best test that passes the normal quantile of :data:`MATCHED_P` over the number
-    of tests and puts power at :data:`~epicycle.dsp.linepower.EXPLAINED` or more of the
+    of tests, reads a fault no smaller than its kind's smallest calibrated one
+    (:func:`_seen`) and puts power at :data:`~epicycle.dsp.linepower.EXPLAINED` or more of the
     record's strongest changes over its reference where there are
     :data:`~epicycle.dsp.linepower.CHANGE_MIN` or more of them
     (:func:`~epicycle.dsp.linepower.explained_changes`; a test refused so is reported).
@@ -786,11 +932,16 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
     # the best test that passes and accounts for the record's strongest changes over its
     # reference (explained_changes): a template a test finds but that puts no power where
     # the record gains the most is another fault's
-    best, refused = None, []
+    best, refused, small = None, [], []
     for tt in sorted(tests, key=lambda t: t["z"], reverse=True):
         if tt["z"] <= thr:
             break
         t = templates[(tt["family"], tt["kind"])]
+        why = _seen(tt, thr, t, sc, families[tt["family"]], p_rec, p_ref, noise, levels,
+                    fs=fs, n=n, f_c=f_c, channel=channel, progress=progress)
+        if why is not None:
+            small.append(f"{tt['family']} ({tt['kind']}) {why}")
+            continue
         share, n_changes = explained_changes(p_rec, p_ref, t[0], t[1], noise=noise,
                                              levels=levels)
         tt["explains"] = {"share": None if share is None else round(share, 3),
@@ -805,6 +956,8 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
                                     for tt in refused)
                           + f" of the record's {refused[0]['explains']['changes']} strongest "
                           f"changes over its reference, fewer than {EXPLAINED:.0%}")
+    if small:
+        out["too_small"] = "; ".join(small)
     if best is None:
         return out
     weak = [x for x in ranking if x.present]
@@ -814,7 +967,9 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
         # template fault's; otherwise the matched verdict is not claimed beside it
         t = templates[(best["family"], best["kind"])]
         df = fs / n
-        own = {}   # each weak entry's own templates' best statistic
+        # each weak entry's own templates' best statistic (the model check's for an
+        # entry it left unconfirmed)
+        own = dict(own_z or {})
         for tt in tests:
             own[tt["family"]] = max(own.get(tt["family"], -np.inf), tt["z"])
 

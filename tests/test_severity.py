@@ -491,13 +491,14 @@ def test_the_matched_stage_claims_the_template_that_explains_the_record(monkeypa
     changes = {"outer_spall": [(weak_gain, 8.0)], "ball_spall": [(strong, 60.0), (empty, 60.0)],
                "ring_tooth_crack": [(np.arange(30000, 30100), 5.0)]}
 
-    def template(sc_, fam, kind, **kw):
+    def template(sc_, fam, kind, size=None, **kw):
         if kind == "inner_waviness":
             raise ValueError("no order")
         c = np.zeros(n_bins)
         for bins, g in changes.get(fam.name, []):
-            c[bins] = g
-        return c, np.zeros(n_bins), 1.0, "size"
+            # the kind's smallest calibrated size (diagnose._seen) adds a hundredth
+            c[bins] = g * (1.0 if size is None else 0.01)
+        return c, np.zeros(n_bins), 1.0 if size is None else size, "size"
     monkeypatch.setattr(sev, "template", template)
 
     def ranking(comb=False):
