@@ -507,25 +507,9 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
         ranking = assess_families(res.frequencies, res.squared_spectrum, families, raw=raw,
                                   **kw)
         if matched and raw is not None:
-            order_out = _matched_order(ranking, families, raw, gear_sc, freqs["f_c"], fs,
-                                       meas.signal.size, meas.channel, calibration_channel,
-                                       frame, progress)
-        unconfirmed = {}
-        if matched and raw is not None:
-            check_out, unconfirmed = _matched_check(ranking, families, raw, gear_sc,
-                                                    freqs["f_c"], fs, meas.signal.size,
-                                                    meas.channel, calibration_channel,
-                                                    frame, progress)
-        if matched and raw is not None and all(_weak(a, families) or a.fault in unconfirmed
-                                               for a in ranking if a.present):
-            matched_out = _matched(ranking, families, raw, gear_sc, freqs["f_c"], fs,
-                                   meas.signal.size, meas.channel, calibration_channel,
-                                   frame, progress, own_z=unconfirmed)
-        if matched and raw is not None:
-            member_out, members = _matched_members(ranking, families, raw, gear_sc,
-                                                   freqs["f_c"], fs, meas.signal.size,
-                                                   meas.channel, calibration_channel, frame,
-                                                   progress)
+            order_out, check_out, matched_out, member_out, members = _model_stages(
+                ranking, families, raw, gear_sc, freqs["f_c"], fs, meas.signal.size,
+                meas.channel, calibration_channel, frame, progress)
     else:
         ranking = assess_faults(res.frequencies, res.squared_spectrum, faults, **kw)
     band = steps["band"]
@@ -570,6 +554,26 @@ def diagnose(path, *, channel=None, fs=None, rpm=None, bearing=None, geometry=No
                                        path=folder / f"{stem}_envelope.png",
                                        unit="squared-envelope amplitude"))]
     return out
+
+
+def _model_stages(ranking, families, raw, sc, f_c, fs, n, record_channel, given, frame,
+                  progress):
+    """The model-matched stages of ``--matched``, in their order, on the line tests'
+    ``ranking`` (changed in place): the order of a present waviness
+    (:func:`_matched_order`), the model check of what the lines found
+    (:func:`_matched_check`), the model-matched test where nothing but weak or
+    unconfirmed evidence is present (:func:`_matched`) and the member of a shared family
+    (:func:`_matched_members`).  Returns ``(matched_order, model_check, matched,
+    member_test, members)`` (the output's fields; ``matched`` None where it did not
+    run)."""
+    args = (ranking, families, raw, sc, f_c, fs, n, record_channel, given, frame, progress)
+    order_out = _matched_order(*args)
+    check_out, unconfirmed = _matched_check(*args)
+    matched_out = None
+    if all(_weak(a, families) or a.fault in unconfirmed for a in ranking if a.present):
+        matched_out = _matched(*args, own_z=unconfirmed)
+    member_out, members = _matched_members(*args)
+    return order_out, check_out, matched_out, member_out, members
 
 
 ONE_SIDED = True

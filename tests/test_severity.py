@@ -843,3 +843,78 @@ def test_a_calibration_run_carries_the_kind_it_simulates():
         scn.from_dict(d, "run")
     assert sev.calibration_data(sc, None, fs=2e4, n=4000, f_c=f_c, carry=("tooth_crack",)) \
         == sev.calibration_data(sc, None, fs=2e4, n=4000, f_c=f_c)
+
+
+def test_the_model_check_lets_an_unseen_fault_give_way(monkeypatch, rng):
+    """The model check (:func:`epicycle.diagnose._matched_check`) and the stages after it
+    (:func:`epicycle.diagnose._model_stages`) on synthetic spectra, the simulator's
+    templates replaced by known ones (the kind's smallest calibrated size adds a
+    hundredth of the middle one's power).  A ball spall present by its lines whose
+    template puts power where the record gains none is unconfirmed and gives way to a
+    ring crack whose template the record's gains are; the same spall with its own gains
+    is confirmed and stays, the crack not tested; a spall template that shares a few of
+    the crack's bins passes its statistic but reads a scale below its smallest
+    calibrated size's and is unconfirmed too; two faults whose gains are both there
+    (a combination) both stay; beside a confirmed outer spall that explains the record,
+    an unconfirmed ball spall gives way."""
+    from epicycle import diagnose as dg
+    from epicycle.dsp.bands import FaultAssessment
+    from epicycle.lines import diagnosis_families
+    from epicycle.simulation import scenario as scn
+    sc = scn.load(ROOT / "scenarios" / "default.toml")
+    freqs = dict(sc.frequencies)
+    families = {f.name: f for f in diagnosis_families(
+        freqs, sc.data["model"]["planets"], sc.geometry.n_balls, frame="carrier")}
+    n_bins, fs = 40001, 10000.0
+    spall = np.arange(2000, 2000 + 30 * 101, 101)
+    crack = np.arange(9000, 9000 + 60 * 53, 53)
+    outer = np.arange(25000, 25000 + 30 * 41, 41)
+    changes = {"ball_spall": [(spall, 40.0)], "ring_tooth_crack": [(crack, 40.0)],
+               "outer_spall": [(outer, 40.0)]}
+
+    def template(sc_, fam, kind, size=None, **kw):
+        c = np.zeros(n_bins)
+        for bins, g in changes.get(fam.name, []):
+            c[bins] = g * (1.0 if size is None else 0.01)
+        return c, np.zeros(n_bins), 1.0 if size is None else size, "size"
+    monkeypatch.setattr(sev, "template", template)
+
+    def run(gains, present=("ball_spall",)):
+        rec, ref = rng.exponential(size=n_bins), rng.exponential(size=n_bins)
+        for bins, g in gains:
+            rec[bins] += g
+        r = [FaultAssessment(name, 20.0 if name in present else 0.0, 1.0, name in present,
+                             name in present, "its lines stand" if name in present else "",
+                             spectrum="envelope")
+             for name in families]
+        _, check, matched, _, _ = dg._model_stages(r, families, (np.sqrt(rec), np.sqrt(ref)),
+                                                   sc, freqs["f_c"], fs, 80000,
+                                                   "carrier_speed", None, "carrier", False)
+        return check, matched, sorted(a.fault for a in r if a.present), r
+    check, matched, present, r = run([(crack, 30.0)])
+    assert check["ball_spall"]["confirmed"] is False
+    assert present == ["ring_tooth_crack"]
+    assert matched is not None and "ring_tooth_crack" in {t["family"] for t in matched["tests"]}
+    spall_a = next(a for a in r if a.fault == "ball_spall")
+    assert "unconfirmed by its simulation" in spall_a.reason
+    # its own fault in the record: confirmed, and the model-matched stage does not run
+    check, matched, present, _ = run([(spall, 30.0)])
+    assert check["ball_spall"]["confirmed"] is True and matched is None
+    assert present == ["ball_spall"]
+    # a strong template sharing a few of the crack's bins: its statistic passes (the
+    # crack's power there), its scale does not
+    changes["ball_spall"] = [(spall, 400.0), (crack[:10], 40.0)]
+    check, matched, present, r = run([(crack, 30.0)])
+    t = check["ball_spall"]["tests"][0]
+    assert t["z"] > check["ball_spall"]["threshold"] and t["scale"] < t["floor"]
+    assert check["ball_spall"]["confirmed"] is False and present == ["ring_tooth_crack"]
+    assert "below 0.5 x" in next(a for a in r if a.fault == "ball_spall").reason
+    changes["ball_spall"] = [(spall, 40.0)]
+    # a combination: both faults' gains, both confirmed, both kept
+    check, _, present, _ = run([(spall, 30.0), (outer, 30.0)], ("ball_spall", "outer_spall"))
+    assert check["ball_spall"]["confirmed"] and check["outer_spall"]["confirmed"]
+    assert present == ["ball_spall", "outer_spall"]
+    # beside a confirmed outer spall that explains the record, the unseen ball spall goes
+    check, _, present, _ = run([(outer, 30.0)], ("ball_spall", "outer_spall"))
+    assert check["ball_spall"]["confirmed"] is False
+    assert check["ball_spall"]["gave_way_to"] == "outer_spall" and present == ["outer_spall"]
