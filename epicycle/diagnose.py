@@ -876,7 +876,8 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
     for each family whose power spreads thinly over many harmonics (``FaultSpec.comb``,
     the tooth faults), each family with a kind that makes impacts (the spalls, whose
     lines a housing sensor can lose in the mesh's: docs/results.md, "what present
-    means", item 18) and each searched order present as weak evidence, and each of their
+    means", item 18), each searched order present as weak evidence and each searched
+    kind's :data:`ORDER_CANDIDATES` best-scoring orders, and each of their
     kinds with a :class:`SeveritySpec <epicycle.model.features.SeveritySpec>`, the
     simulator's prediction of what that fault adds to the record's raw power spectrum
     (:func:`epicycle.severity.template`: the gearbox at the record's carrier speed, rate
@@ -910,8 +911,17 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
         return {"tests": [], "reason": f"not run: {exc}"}
     p_rec, p_ref, noise, levels = _powers(raw)
     tests, left, templates = [], [], {}
-    orders = {x.fault for x in ranking if x.present and x.fault in families
-              and families[x.fault].searched}
+    # a searched kind's present orders and its ORDER_CANDIDATES best-scoring others: a
+    # distributed fault whose lines a housing sensor's mesh lines drown stands among its
+    # kind's best few orders without any standing (an outer waviness of order 14 at 0 dB
+    # on the top sensor: second of its kind's 29 orders by score, nothing present)
+    by_kind: dict = {}
+    for x in ranking:
+        if x.fault in families and families[x.fault].searched:
+            by_kind.setdefault(families[x.fault].kinds[0], []).append(x)
+    orders = {x.fault for v in by_kind.values() for x in v if x.present}
+    orders |= {x.fault for v in by_kind.values()
+               for x in sorted(v, key=lambda x: x.score, reverse=True)[:ORDER_CANDIDATES]}
     for fam in families.values():
         if fam.searched and fam.name not in orders:
             continue
