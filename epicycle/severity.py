@@ -135,13 +135,28 @@ def _key(data: dict, variant_key: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:24]
 
 
+_VARIANT_KEYS: dict = {}
+"""The variant source key of each model's options, computed once in a process (walking
+the sources' imports took 0.014 s a call, 40 % of a cached diagnosis with ``--matched``
+that reads 70 templates).  A source edited under a running process is not seen, as the
+compiled kernel it loaded is not reloaded either."""
+
+
+def _variant_key(sc) -> str:
+    from epicycle.codegen.variants import variant_name
+    from epicycle.simulation import scenario as scn
+    opts = scn.options(sc)
+    k = json.dumps(opts.as_dict(), sort_keys=True, default=repr)
+    if k not in _VARIANT_KEYS:
+        _VARIANT_KEYS[k] = variant_name(opts)[1]
+    return _VARIANT_KEYS[k]
+
+
 def _run(sc) -> Path:
     """The cached result file of a calibration run, the validated scenario ``sc``
     (simulated when missing)."""
-    from epicycle.codegen.variants import variant_name
-    from epicycle.simulation import scenario as scn
     from epicycle.simulation.run import simulate
-    _, vkey = variant_name(scn.options(sc))
+    vkey = _variant_key(sc)
     folder = calibration_dir()
     path = folder / f"{_key(sc.data, vkey)}.h5"
     if path.exists():

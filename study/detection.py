@@ -35,8 +35,11 @@ false alarms, ``pfa`` with its interval, ``only_truth``, for a searched kind the
 share of detections with the right order, and ``location_right``, the share of
 detections naming the fault's location too (a tooth crack's gear; from the registry,
 :func:`truth_location`); ``detection-trials.json`` every trial's present kinds, orders
-and locations.  ``detection.png``: detection against SNR per kind (pooled over the
-operating points), one panel per channel, with the intervals.  ``python -m
+and locations; ``detection-done.jsonl`` each record's trials as they complete (a run
+that stops keeps them; the same sweep run again resumes from those whose code,
+configuration and files are the same, :data:`DONE_FILE`).  ``detection.png``:
+detection against SNR per kind (pooled over the operating points), one panel per
+channel, with the intervals.  ``python -m
 epicycle.study.detection DETECTION.csv`` draws it again from a table, ``--markdown``
 prints the pooled table (:func:`summary`).
 """
@@ -45,6 +48,7 @@ from __future__ import annotations
 
 import csv
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -339,6 +343,54 @@ def read(path: Path) -> list:
         return list(csv.DictReader(fh))
 
 
+DONE_FILE = "detection-done.jsonl"
+"""The trials of each record and channel as they complete (``{record, channel, key,
+trials}`` per line; ``key``: :func:`_task_key`)."""
+
+
+def _code_key() -> str:
+    """A digest of the code a trial runs (the diagnosis, the DSP, the model and the
+    simulation that make its templates: :func:`epicycle.sources.digest` of their Python
+    files, prose left out)."""
+    import hashlib
+
+    from epicycle.sources import ROOT, digest
+    h = hashlib.sha256()
+    for folder in ("epicycle", "dsp", "model", "simulation", "codegen"):
+        for f in sorted((ROOT / folder).rglob("*.py")):
+            h.update(f"{f.relative_to(ROOT)}:{digest(f)}".encode())
+    h.update(digest(Path(__file__)).encode())
+    return h.hexdigest()[:24]
+
+
+def _task_key(code: str, det: dict, args) -> str:
+    """What one record's trials depend on: the code, the ``[detection]`` section, the
+    record's and twin's files (their bytes' size and modification time) and the gearbox
+    file the diagnosis reads."""
+    import hashlib
+    import json
+    record, twin_record, channel, toml = args
+    files = [(p, os.stat(p).st_size, os.stat(p).st_mtime_ns) for p in (record, twin_record)]
+    blob = json.dumps([code, det, files, channel, toml], sort_keys=True, default=str)
+    return hashlib.sha256(blob.encode()).hexdigest()[:24]
+
+
+def _read_done(path: Path) -> dict:
+    """``{(record, channel): (key, trials)}`` of a :data:`DONE_FILE` (the last line of a
+    record wins; a line a stopped run left cut short is skipped)."""
+    import json
+    out = {}
+    if not path.is_file():
+        return out
+    for line in path.read_text().splitlines():
+        try:
+            row = json.loads(line)
+            out[(row["record"], row["channel"])] = (row["key"], row["trials"])
+        except (ValueError, KeyError, TypeError):
+            continue
+    return out
+
+
 def run(spec: dict, points: list, twins: dict, results_dir: Path, out: Path, *,
         workers: int = 2, progress: bool = True) -> list:
     """Every trial on a LocalCluster of ``workers`` processes (one task per record and
@@ -355,25 +407,51 @@ def run(spec: dict, points: list, twins: dict, results_dir: Path, out: Path, *,
                 tasks[(rid, ch)] = (str(results_dir / f"{rid}.h5"),
                                     str(results_dir / f"{tw}.h5"), ch,
                                     twins[d["twin"]].to_toml() if rid == d["twin"] else toml[rid])
+    import json
     done = {}
     work = out / "detection-work"
-    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                      dashboard_address=None) as cluster, Client(cluster) as client:
+    # each record's trials are kept as they complete (DONE_FILE, one JSON line each): a
+    # run that stops keeps them, and the same sweep run again takes those whose
+    # configuration, files and code are the same instead of computing them again
+    done_path = out / DONE_FILE
+    code = _code_key()
+    keys = {t: _task_key(code, det, args) for t, args in tasks.items()}
+    kept = _read_done(done_path)
+    for t, key in keys.items():
+        if kept.get(t, (None,))[0] == key:
+            done[t] = kept[t][1]
+    todo = {t: args for t, args in tasks.items() if t not in done}
+    with done_path.open("a") as fh, \
+            LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                         dashboard_address=None) as cluster, Client(cluster) as client:
         futures = {client.submit(trials, *args, det["snr_db"], det["seeds"], det["reference"],
                                  str(work / f"{rid}-{ch}"), f"{rid}-{ch}",
                                  det.get("matched", False), pure=False): (rid, ch)
-                   for (rid, ch), args in tasks.items()}
+                   for (rid, ch), args in todo.items()}
         bar = None
         if progress:
             from tqdm import tqdm
-            bar = tqdm(total=len(futures), desc="detection trials", unit="record")
+            bar = tqdm(total=len(tasks), initial=len(done), desc="detection trials",
+                       unit="record")
         for fut in as_completed(futures):
-            done[futures[fut]] = fut.result()
+            rid, ch = futures[fut]
+            try:
+                res = fut.result()
+            except Exception as exc:
+                for f in futures:
+                    f.cancel()
+                raise RuntimeError(
+                    f"detection trials of {rid} on {ch} failed: {exc}; the trials of "
+                    f"{len(done)} of {len(tasks)} records are kept in {done_path}, and the "
+                    "same sweep run again resumes from them") from exc
+            done[(rid, ch)] = res
+            fh.write(json.dumps({"record": rid, "channel": ch, "key": keys[(rid, ch)],
+                                 "trials": res}) + "\n")
+            fh.flush()
             if bar is not None:
                 bar.update(1)
         if bar is not None:
             bar.close()
-    import json
     import shutil
     shutil.rmtree(work, ignore_errors=True)   # the noisy copies: one trial's, rewritten each
     (out / "detection-trials.json").write_text(json.dumps(

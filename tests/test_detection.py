@@ -105,6 +105,34 @@ def test_a_detection_sweep_end_to_end(tmp_path, capsys):
     import json
     trials = json.loads((out / "detection-trials.json").read_text())
     assert len(trials) == 2 and all(len(t["trials"]) == 2 for t in trials)
+    # each record's trials were kept as they completed; the same sweep again takes them
+    # (no line added: nothing computed again) and writes the same trials
+    done = out / det.DONE_FILE
+    assert len(done.read_text().splitlines()) == 2
+    assert main(["sweep", str(f), "-o", str(out), "--quiet"]) == 0
+    assert len(done.read_text().splitlines()) == 2
+    assert json.loads((out / "detection-trials.json").read_text()) == trials
+
+
+def test_kept_trials_are_read_back_and_a_cut_line_is_skipped(tmp_path):
+    import json
+    p = tmp_path / det.DONE_FILE
+    rows = [{"record": "p0", "channel": "carrier_speed", "key": "a", "trials": [{"snr": 0}]},
+            {"record": "p0", "channel": "carrier_speed", "key": "b", "trials": [{"snr": 1}]},
+            {"record": "h0", "channel": "sensor_top", "key": "c", "trials": []}]
+    p.write_text("".join(json.dumps(r) + "\n" for r in rows) + '{"record": "p1", "chan')
+    kept = det._read_done(p)
+    assert kept == {("p0", "carrier_speed"): ("b", [{"snr": 1}]), ("h0", "sensor_top"): ("c", [])}
+    assert det._read_done(tmp_path / "none.jsonl") == {}
+    rec = tmp_path / "r.h5"
+    rec.write_bytes(b"x")
+    args = (str(rec), str(rec), "carrier_speed", "toml")
+    k = det._task_key("code", {"seeds": 2}, args)
+    assert k == det._task_key("code", {"seeds": 2}, args)
+    assert k != det._task_key("other", {"seeds": 2}, args)
+    assert k != det._task_key("code", {"seeds": 3}, args)
+    rec.write_bytes(b"xy")     # the record changed
+    assert k != det._task_key("code", {"seeds": 2}, args)
 
 
 def test_the_pooled_table_sums_trials_over_the_operating_points():
