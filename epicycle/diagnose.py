@@ -818,7 +818,8 @@ def _matched_check(ranking, families, raw, sc, f_c, fs, n, record_channel, given
         for kind in fam.kinds:
             try:
                 t, z, _ = _template_test(sc, fam, kind, p_rec, p_ref, noise, levels, fs=fs,
-                                         n=n, f_c=f_c, channel=channel, progress=progress)
+                                         n=n, f_c=f_c, channel=channel, progress=progress,
+                                         carry=True)
             except ValueError as exc:
                 left.append({"kind": kind, "reason": str(exc)})
                 continue
@@ -837,7 +838,7 @@ def _matched_check(ranking, families, raw, sc, f_c, fs, n, record_channel, given
         for tt in tests:
             seen[tt["kind"]] = _seen(tt, thr, spectra[tt["kind"]], sc, fam, p_rec, p_ref,
                                      noise, levels, fs=fs, n=n, f_c=f_c, channel=channel,
-                                     progress=progress)
+                                     progress=progress, carry=True)
         ok = [tt for tt in tests if seen[tt["kind"]] is None]
         best = max(ok or tests, key=lambda t: t["z"])
         entry["confirmed"] = bool(ok)
@@ -987,8 +988,9 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
         for tt in tests:
             own[tt["family"]] = max(own.get(tt["family"], -np.inf), tt["z"])
 
-        def own_fails(x):   # its own simulated fault is not seen (untested: not known)
-            return own.get(x.fault, np.inf) <= thr
+        def own_fails(x):   # its own simulated fault is not seen (untested: not known;
+            # the model check's unconfirmed: not seen at its kind's smallest size either)
+            return x.fault in (own_z or {}) or own.get(x.fault, np.inf) <= thr
 
         def explained(x):
             return all(predicted_lines(t[0], t[1], noise,
@@ -1003,7 +1005,8 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
             if x.fault == best["family"]:
                 continue
             x.present = False
-            why = (f"its own template's test reads z = {own[x.fault]:.1f}, not above "
+            why = ("unconfirmed by its own simulation" if x.fault in (own_z or {}) else
+                   f"its own template's test reads z = {own[x.fault]:.1f}, not above "
                    f"{thr:.2f}" if own_fails(x) else
                    "its lines are where the simulator's "
                    f"{best['kind']} ({best['family']}) puts power")

@@ -865,7 +865,7 @@ def test_the_model_check_lets_an_unseen_fault_give_way(monkeypatch, rng):
     (a combination) both stay; beside a confirmed outer spall that explains the record,
     an unconfirmed ball spall gives way."""
     from epicycle import diagnose as dg
-    from epicycle.dsp.bands import FaultAssessment
+    from epicycle.dsp.bands import BandMetric, FaultAssessment
     from epicycle.lines import diagnosis_families
     from epicycle.simulation import scenario as scn
     sc = scn.load(ROOT / "scenarios" / "default.toml")
@@ -894,6 +894,10 @@ def test_the_model_check_lets_an_unseen_fault_give_way(monkeypatch, rng):
                              name in present, "its lines stand" if name in present else "",
                              spectrum="envelope")
              for name in families]
+        for a in r:   # its confirming line: where its own template, not the crack's, is
+            if a.present:
+                hz = spall[0] * fs / 80000
+                a.confirming = [BandMetric(a.fault, 1, 0, hz, hz, 1.0, 0.1, 22.0)]
         _, check, matched, _, _ = dg._model_stages(r, families, (np.sqrt(rec), np.sqrt(ref)),
                                                    sc, freqs["f_c"], fs, 80000,
                                                    "carrier_speed", None, "carrier", False)
