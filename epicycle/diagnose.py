@@ -637,6 +637,14 @@ def _claimable(z, thr, t, p_rec, p_ref, noise, levels):
     return share is None or share >= EXPLAINED, share
 
 
+MATCHED_CANDIDATES = 0
+"""How many of each searched kind's best-scoring orders the model-matched stage
+(:func:`_matched`) simulates beside the present ones.  Measured at 3 and not kept
+(docs/results.md item 22): an outer waviness on the housing sensors at 0 dB was named in
+4 and 6 of 10 trials (was 0), but where an inner waviness stands only as weak evidence
+the inner race's family, whose waviness the stage cannot simulate without an order,
+gave way to an outer waviness's order (4 um on the sensors at 0 dB: 1.0 / 0.8 -> 0.1 /
+0.0)."""
 ORDER_CANDIDATES = 3
 """Beside a present order, how many of its kind's best-scoring other orders the
 model-matched order test (:func:`_matched_order`) simulates."""
@@ -799,6 +807,8 @@ def _matched_check(ranking, families, raw, sc, f_c, fs, n, record_channel, given
     simulated is left as it is.  Returns ``(tested, unconfirmed)``: what was tested per
     entry (the output's ``model_check``) and ``{family: best statistic}`` of the
     unconfirmed."""
+    from dataclasses import replace
+
     from scipy.stats import norm
 
     from epicycle.severity import calibration_channel
@@ -815,17 +825,23 @@ def _matched_check(ranking, families, raw, sc, f_c, fs, n, record_channel, given
     for a in strong:
         fam = families[a.fault]
         tests, left, spectra = [], [], {}
-        for kind in fam.kinds:
+        # a family several candidates share is checked by each member (the inner race's
+        # spall and waviness at each order, as the member test weighs them), another by
+        # each of its kinds at its values
+        cands = ([(m[0], m[1], replace(fam, values=dict(m[3]))) for m in fam.members]
+                 if len(fam.members) > 1 else [(k, fam.order, fam) for k in fam.kinds])
+        for i, (kind, order, f) in enumerate(cands):
             try:
-                t, z, _ = _template_test(sc, fam, kind, p_rec, p_ref, noise, levels, fs=fs,
+                t, z, _ = _template_test(sc, f, kind, p_rec, p_ref, noise, levels, fs=fs,
                                          n=n, f_c=f_c, channel=channel, progress=progress,
                                          carry=True)
             except ValueError as exc:
-                left.append({"kind": kind, "reason": str(exc)})
+                left.append({"kind": kind, "order": order, "reason": str(exc)})
                 continue
-            tests.append({"kind": kind, "template": {t[3]: t[2]}, "z": round(z, 3)})
-            spectra[kind] = t
-        entry = {"tests": tests}
+            tests.append({"kind": kind, "order": order, "template": {t[3]: t[2]},
+                          "z": round(z, 3), "candidate": i})
+            spectra[i] = (t, f)
+        entry = {"tests": sorted(tests, key=lambda t: t["z"], reverse=True)}
         if left:
             entry["left_out"] = left
         out[a.fault] = entry
@@ -834,20 +850,27 @@ def _matched_check(ranking, families, raw, sc, f_c, fs, n, record_channel, given
             continue
         thr = float(norm.isf(MATCHED_P / len(tests)))
         entry["threshold"] = round(thr, 3)
-        seen = {}
-        for tt in tests:
-            seen[tt["kind"]] = _seen(tt, thr, spectra[tt["kind"]], sc, fam, p_rec, p_ref,
-                                     noise, levels, fs=fs, n=n, f_c=f_c, channel=channel,
-                                     progress=progress, carry=True)
-        ok = [tt for tt in tests if seen[tt["kind"]] is None]
-        best = max(ok or tests, key=lambda t: t["z"])
-        entry["confirmed"] = bool(ok)
-        if ok:
-            confirmed.append((a, best, thr, spectra[best["kind"]]))
+        # the best statistics first, as far as MEMBER_REFINE of them: the first whose
+        # fault is seen confirms the entry (each reads its smallest size's run)
+        best, why = None, None
+        for tt in entry["tests"][:MEMBER_REFINE]:
+            t, f = spectra[tt["candidate"]]
+            why_ = _seen(tt, thr, t, sc, f, p_rec, p_ref, noise, levels, fs=fs, n=n,
+                         f_c=f_c, channel=channel, progress=progress, carry=True)
+            if why_ is None:
+                best = tt
+                break
+            why = why if why is not None else (tt, why_)
+            if tt["z"] <= thr:
+                break
+        entry["confirmed"] = best is not None
+        if best is not None:
+            confirmed.append((a, best, thr, spectra[best["candidate"]][0]))
         else:
-            unconfirmed[a.fault] = best["z"]
-            a.reason = (f"{a.reason}; unconfirmed by its simulation: {best['kind']} "
-                        f"{seen[best['kind']]}")
+            tt, why_ = why
+            unconfirmed[a.fault] = tt["z"]
+            what = tt["kind"] + (f" of order {tt['order']}" if tt["order"] is not None else "")
+            a.reason = f"{a.reason}; unconfirmed by its simulation: {what} {why_}"
     # beside an entry its simulation confirms and whose template explains the record's
     # strongest changes over its reference (_claimable), an unconfirmed one gives way:
     # the record's change is that fault's, and the other's own fault is not seen
@@ -885,8 +908,7 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
     and length, at the middle of the kind's calibration grid, cached) against the record
     less its reference (:func:`epicycle.dsp.linepower.matched_power_test`).  Claimed:
     the best test that passes the normal quantile of :data:`MATCHED_P` over the number
-    of tests, reads a fault no smaller than its kind's smallest calibrated one
-    (:func:`_seen`) and puts power at :data:`~epicycle.dsp.linepower.EXPLAINED` or more of the
+    of tests and puts power at :data:`~epicycle.dsp.linepower.EXPLAINED` or more of the
     record's strongest changes over its reference where there are
     :data:`~epicycle.dsp.linepower.CHANGE_MIN` or more of them
     (:func:`~epicycle.dsp.linepower.explained_changes`; a test refused so is reported).
@@ -922,7 +944,7 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
             by_kind.setdefault(families[x.fault].kinds[0], []).append(x)
     orders = {x.fault for v in by_kind.values() for x in v if x.present}
     orders |= {x.fault for v in by_kind.values()
-               for x in sorted(v, key=lambda x: x.score, reverse=True)[:ORDER_CANDIDATES]}
+               for x in sorted(v, key=lambda x: x.score, reverse=True)[:MATCHED_CANDIDATES]}
     for fam in families.values():
         if fam.searched and fam.name not in orders:
             continue
@@ -947,16 +969,16 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
     # the best test that passes and accounts for the record's strongest changes over its
     # reference (explained_changes): a template a test finds but that puts no power where
     # the record gains the most is another fault's
-    best, refused, small = None, [], []
+    # (the size floor of the model check, _seen, is not asked here: a family's template
+    # can stand for a member it cannot simulate, the inner spall's for an inner
+    # waviness, whose order the member test then reads; measured with it, an inner
+    # waviness of 4 um on the sensors at 0 dB was lost to a ring crack, docs/results.md
+    # item 22)
+    best, refused = None, []
     for tt in sorted(tests, key=lambda t: t["z"], reverse=True):
         if tt["z"] <= thr:
             break
         t = templates[(tt["family"], tt["kind"])]
-        why = _seen(tt, thr, t, sc, families[tt["family"]], p_rec, p_ref, noise, levels,
-                    fs=fs, n=n, f_c=f_c, channel=channel, progress=progress)
-        if why is not None:
-            small.append(f"{tt['family']} ({tt['kind']}) {why}")
-            continue
         share, n_changes = explained_changes(p_rec, p_ref, t[0], t[1], noise=noise,
                                              levels=levels)
         tt["explains"] = {"share": None if share is None else round(share, 3),
@@ -971,8 +993,6 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
                                     for tt in refused)
                           + f" of the record's {refused[0]['explains']['changes']} strongest "
                           f"changes over its reference, fewer than {EXPLAINED:.0%}")
-    if small:
-        out["too_small"] = "; ".join(small)
     if best is None:
         return out
     weak = [x for x in ranking if x.present]
