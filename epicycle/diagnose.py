@@ -637,14 +637,6 @@ def _claimable(z, thr, t, p_rec, p_ref, noise, levels):
     return share is None or share >= EXPLAINED, share
 
 
-MATCHED_CANDIDATES = 0
-"""How many of each searched kind's best-scoring orders the model-matched stage
-(:func:`_matched`) simulates beside the present ones.  Measured at 3 and not kept
-(docs/results.md item 22): an outer waviness on the housing sensors at 0 dB was named in
-4 and 6 of 10 trials (was 0), but where an inner waviness stands only as weak evidence
-the inner race's family, whose waviness the stage cannot simulate without an order,
-gave way to an outer waviness's order (4 um on the sensors at 0 dB: 1.0 / 0.8 -> 0.1 /
-0.0)."""
 ORDER_CANDIDATES = 3
 """Beside a present order, how many of its kind's best-scoring other orders the
 model-matched order test (:func:`_matched_order`) simulates."""
@@ -790,13 +782,18 @@ def _seen(tt, thr, t, sc, fam, p_rec, p_ref, noise, levels, *, fs, n, f_c, chann
 def _matched_check(ranking, families, raw, sc, f_c, fs, n, record_channel, given, frame,
                    progress):
     """The model check of what the line tests found (``--matched``): each entry present
-    by its lines and not weak evidence (:func:`_weak`) is simulated, each kind of its
-    family at the family's values and at the kind's middle size
-    (:func:`epicycle.severity.template`, cached), and tested against the record less
-    its reference (:func:`epicycle.dsp.linepower.matched_power_test`).  Where the best
-    of its kinds reads at or below the normal quantile of :data:`MATCHED_P` over the
-    number of its tests, the simulator's own version of that fault is not what the
-    record gained: the entry is *unconfirmed*, and the model-matched stage
+    by its lines and not weak evidence (:func:`_weak`) is simulated (each member of a
+    family several candidates share, else each kind of its family at the family's
+    values; the kind's middle size, :func:`epicycle.severity.template`, cached; a kind
+    the file's variant does not compile on the variant that carries it) and tested
+    against the record less its reference
+    (:func:`epicycle.dsp.linepower.matched_power_test`).  Where none of its
+    :data:`MEMBER_REFINE` best statistics sees its fault (:func:`_seen`: above the
+    normal quantile of :data:`MATCHED_P` over the number of its tests, and the record's
+    change as large as the kind's smallest calibrated fault), the simulator's own
+    version of that fault is not what the record gained: the entry is *unconfirmed*;
+    beside a confirmed entry whose template explains the record it gives way, and
+    otherwise the model-matched stage
     (:func:`_matched`) weighs it as it weighs weak evidence: it gives way where another
     template passes and explains the record's strongest changes, and stands otherwise.
     Why: a tooth crack's dense comb ``k f_o^c +/- m f_c`` on a housing sensor at +10 dB
@@ -900,8 +897,7 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
     for each family whose power spreads thinly over many harmonics (``FaultSpec.comb``,
     the tooth faults), each family with a kind that makes impacts (the spalls, whose
     lines a housing sensor can lose in the mesh's: docs/results.md, "what present
-    means", item 18), each searched order present as weak evidence and each searched
-    kind's :data:`ORDER_CANDIDATES` best-scoring orders, and each of their
+    means", item 18) and each searched order present as weak evidence, and each of their
     kinds with a :class:`SeveritySpec <epicycle.model.features.SeveritySpec>`, the
     simulator's prediction of what that fault adds to the record's raw power spectrum
     (:func:`epicycle.severity.template`: the gearbox at the record's carrier speed, rate
@@ -934,17 +930,12 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
         return {"tests": [], "reason": f"not run: {exc}"}
     p_rec, p_ref, noise, levels = _powers(raw)
     tests, left, templates = [], [], {}
-    # a searched kind's present orders and its ORDER_CANDIDATES best-scoring others: a
-    # distributed fault whose lines a housing sensor's mesh lines drown stands among its
-    # kind's best few orders without any standing (an outer waviness of order 14 at 0 dB
-    # on the top sensor: second of its kind's 29 orders by score, nothing present)
-    by_kind: dict = {}
-    for x in ranking:
-        if x.fault in families and families[x.fault].searched:
-            by_kind.setdefault(families[x.fault].kinds[0], []).append(x)
-    orders = {x.fault for v in by_kind.values() for x in v if x.present}
-    orders |= {x.fault for v in by_kind.values()
-               for x in sorted(v, key=lambda x: x.score, reverse=True)[:MATCHED_CANDIDATES]}
+    # only the present orders of a searched kind (each kind's best-scoring others too
+    # were measured and not kept: an inner waviness standing as weak evidence, whose
+    # family this stage cannot simulate as a waviness, gave way to an outer waviness's
+    # order; docs/results.md item 22)
+    orders = {x.fault for x in ranking if x.present and x.fault in families
+              and families[x.fault].searched}
     for fam in families.values():
         if fam.searched and fam.name not in orders:
             continue

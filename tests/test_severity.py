@@ -538,7 +538,6 @@ def test_a_planet_crack_no_line_test_finds_is_found_by_the_model_matched_test(
     present by its lines; ``--matched`` names the planet's family from the simulator's
     template, the sun's and ring's templates read much less; the healthy
     record under other noise: nothing, every test below it."""
-    from epicycle import diagnose as dg
     from epicycle.diagnose import diagnose
     from epicycle.simulation.output import read_signal
     out, gearbox, _ = records
@@ -558,15 +557,9 @@ def test_a_planet_crack_no_line_test_finds_is_found_by_the_model_matched_test(
     m = r["matched"]
     z = {t["family"]: t["z"] for t in m["tests"]}
     # every tooth fault's and every spall's template (the inner race's waviness has no
-    # order to simulate at: left out, saying why), and each searched kind's
-    # MATCHED_CANDIDATES best-scoring orders
-    fixed = {"planet_eccentricity", "sun_tooth_crack", "ring_tooth_crack", "inner_spall",
-             "outer_spall", "ball_spall"}
-    assert fixed <= set(z)
-    searched = sorted(k.rsplit("_", 1)[0] for k in set(z) - fixed)
-    assert searched == ["ball_waviness"] * dg.MATCHED_CANDIDATES + \
-        ["outer_waviness"] * dg.MATCHED_CANDIDATES
-    assert all(z[k] < z["planet_eccentricity"] / 2 for k in set(z) - fixed)
+    # order to simulate at: left out, saying why)
+    assert set(z) == {"planet_eccentricity", "sun_tooth_crack", "ring_tooth_crack",
+                      "inner_spall", "outer_spall", "ball_spall"}
     assert "inner_waviness" in {x["kind"] for x in m["left_out"]}
     assert max(z[k] for k in ("inner_spall", "outer_spall", "ball_spall")) < \
         z["planet_eccentricity"] / 2
