@@ -639,16 +639,43 @@ def _template_test(sc, fam, kind, p_rec, p_ref, noise, levels, *, fs, n, f_c, ch
     return t, z, k
 
 
+def _explained(t, p_rec, p_ref, noise, levels):
+    """``(share, changes, scale)``: of the record's strongest changes over its reference,
+    the share where the template ``t`` (:func:`_template_test`'s) puts power
+    (:func:`~epicycle.dsp.linepower.explained_changes`), the template read at the
+    record's size where that is larger than its own: its change times the least-squares
+    scale of the record's change over it (:func:`~epicycle.dsp.linepower.matched_scale`,
+    ``scale``), when that scale is above 1.  A template of the kind's middle size
+    predicts lines only as strong as its own; a fault several times stronger puts its
+    pattern's weaker lines over the noise too, and those are among the record's
+    strongest changes.  Measured before it was taken (docs/results.md "Tooth cracks
+    with the geometric mesh"): a 0.3 constant-loss sun crack on the geometric mesh on
+    the top sensor at 0 dB, whose template (depth ratio 0.6) read z = 99.9 at a scale of
+    31, put power at 0 of the record's 20 strongest changes at its own size and at 18
+    of them at the record's; the case the share was built to refuse (the inner spall's
+    template on an 8 um outer waviness on the housing sensors, z = 20-28) reads a scale
+    of 0.001 and is refused as before.  Never scaled down: a weaker fault than the
+    template changes fewer bins, where the template's own size already predicts
+    power."""
+    from epicycle.dsp.linepower import explained_changes, matched_scale
+    a = matched_scale(p_rec, p_ref, t[0], t[1], noise=noise, one_sided=ONE_SIDED,
+                      levels=levels)[0]
+    scale = max(float(a), 1.0)
+    share, n_changes = explained_changes(p_rec, p_ref, scale * t[0], t[1], noise=noise,
+                                         levels=levels)
+    return share, n_changes, scale
+
+
 def _claimable(z, thr, t, p_rec, p_ref, noise, levels):
     """``(ok, share)``: the best test's statistic ``z`` passes ``thr`` and its template
     ``t`` (:func:`_template_test`'s) puts power at
     :data:`~epicycle.dsp.linepower.EXPLAINED` or more of the record's strongest changes
-    over its reference (:func:`~epicycle.dsp.linepower.explained_changes`; ``share``
-    None where there are too few changes to tell, or where ``z`` does not pass)."""
-    from epicycle.dsp.linepower import EXPLAINED, explained_changes
+    over its reference, read at the record's size (:func:`_explained`; ``share`` None
+    where there are too few changes to tell, or where ``z`` does not pass)."""
+    from epicycle.dsp.linepower import EXPLAINED
     if z <= thr:
         return False, None
-    share, _ = explained_changes(p_rec, p_ref, t[0], t[1], noise=noise, levels=levels)
+    share, _, _ = _explained(t, p_rec, p_ref, noise, levels)
     return share is None or share >= EXPLAINED, share
 
 
@@ -933,11 +960,7 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
     where nothing could be."""
     from scipy.stats import norm
 
-    from epicycle.dsp.linepower import (
-        EXPLAINED,
-        explained_changes,
-        predicted_lines,
-    )
+    from epicycle.dsp.linepower import EXPLAINED, predicted_lines
     from epicycle.severity import calibration_channel
     try:
         channel = calibration_channel(sc.data, record_channel, given, frame)
@@ -985,10 +1008,9 @@ def _matched(ranking, families, raw, sc, f_c, fs, n, record_channel, given, fram
         if tt["z"] <= thr:
             break
         t = templates[(tt["family"], tt["kind"])]
-        share, n_changes = explained_changes(p_rec, p_ref, t[0], t[1], noise=noise,
-                                             levels=levels)
+        share, n_changes, scale = _explained(t, p_rec, p_ref, noise, levels)
         tt["explains"] = {"share": None if share is None else round(share, 3),
-                          "changes": n_changes}
+                          "changes": n_changes, "at_scale": round(scale, 3)}
         if share is None or share >= EXPLAINED:
             best = tt
             break

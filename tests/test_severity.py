@@ -457,6 +457,36 @@ def test_the_strongest_changes_are_what_noise_cannot_make_and_a_template_explain
     assert explained_changes(rec2, ref, right, healthy) == (None, CHANGE_MIN - 1)
 
 
+def test_a_template_explains_the_record_at_the_records_size(rng):
+    """:func:`epicycle.diagnose._explained` reads a template at the record's size where
+    the record's change is the larger: a template with the record's pattern but 30 times
+    weaker (its lines under the noise at its own size, so
+    :func:`~epicycle.dsp.linepower.explained_changes` alone finds none of the record's
+    strongest changes where it puts power) explains them all at the fitted scale; a
+    template at other bins stays refused (its scale is about 0, never raised to more
+    than its own size), and one stronger than the record is not scaled down."""
+    from epicycle import diagnose as dg
+    from epicycle.dsp.linepower import CHANGE_BINS, explained_changes, pair_noise
+    n = 20001
+    healthy = np.zeros(n)
+    rec, ref = rng.exponential(size=n), rng.exponential(size=n)
+    strong = np.arange(1000, 1000 + 40 * 37, 37)
+    rec[strong] += 60.0
+    noise, levels = pair_noise(rec, ref, parts=True)
+    weak_right, wrong, loud = np.zeros(n), np.zeros(n), np.zeros(n)
+    weak_right[strong] = 2.0
+    wrong[strong + 5] = 2.0
+    loud[strong] = 600.0
+    assert explained_changes(rec, ref, weak_right, healthy, noise=noise,
+                             levels=levels) == (0.0, CHANGE_BINS)
+    share, count, scale = dg._explained((weak_right, healthy), rec, ref, noise, levels)
+    assert (share, count) == (1.0, CHANGE_BINS) and 20.0 < scale < 40.0
+    share, _, scale = dg._explained((wrong, healthy), rec, ref, noise, levels)
+    assert share == 0.0 and scale == 1.0
+    share, _, scale = dg._explained((loud, healthy), rec, ref, noise, levels)
+    assert share == 1.0 and scale == 1.0
+
+
 def test_the_matched_stage_claims_the_template_that_explains_the_record(monkeypatch, rng):
     """The model-matched stage's choice, on synthetic spectra with the simulator's
     templates replaced by known ones (:func:`epicycle.diagnose._matched`).  The record
